@@ -1,0 +1,132 @@
+"""Command line: argument parsing, exit codes and the human-readable table.
+
+Exit codes: 0 every requested model solved, 1 a solver did not converge, 2 bad input.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+from . import loader
+from .problem import ProblemError
+from .result import report
+from .solve import MODELS, solve_models
+
+EXIT_OK, EXIT_SOLVER, EXIT_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports a bad command line as one line with exit code 2."""
+
+    def error(self, message):
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="python -m uturn_ocp",
+                     description="Tightest constant-speed U-turn: bicycle vs four-wheel model.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    s = sub.add_parser("solve", help="solve one problem for one or both models")
+    s.add_argument("problem", nargs="?", help="problem YAML (default: the bundled NVF car)")
+    s.add_argument("--model", choices=["bicycle", "four_wheel", "both"], default="both")
+    s.add_argument("-N", "--intervals", type=int, help="collocation intervals (overrides YAML)")
+    s.add_argument("--out", type=Path, help="directory for result.json and trajectory CSVs")
+    s.add_argument("--plot", action="store_true", help="write PNG plots into --out")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a problem value, e.g. --set vehicle.mass=350 (repeatable)")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        return _solve(args)
+    except ProblemError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+def _solve(args) -> int:
+    if args.plot and args.out is None:
+        raise ProblemError("--plot", True, "needs --out DIR to write the figures into", "command line")
+    if args.intervals is not None and args.intervals < 2:
+        raise ProblemError("-N", args.intervals, "must be an integer >= 2", "command line")
+    overrides = dict(loader.parse_assignment(text) for text in args.sets)
+    if args.intervals is not None:
+        overrides["transcription.intervals"] = args.intervals
+    problem = loader.load(args.problem, overrides)
+    if args.out is not None:
+        _prepare_out(args.out)
+    models = MODELS if args.model == "both" else (args.model,)
+    results = solve_models(problem, models)
+    summary = report(problem.name, results)
+    if args.out is not None:
+        _write(args.out, summary, results, args.plot)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(table(problem.name, results, summary["radius_ratio"]))
+        if args.out is not None:
+            print(f"\nwrote {args.out}/result.json and trajectory_<model>.csv"
+                  + (" and plots" if args.plot else ""))
+    failed = [r for r in results.values() if not r.success]
+    for r in failed:
+        print(f"{r.model}: solver did not converge: {r.status} ({r.message})", file=sys.stderr)
+    return EXIT_SOLVER if failed else EXIT_OK
+
+
+def _prepare_out(out: Path) -> None:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ProblemError("--out", str(out), f"cannot create the directory ({exc.strerror})",
+                           "command line") from None
+    if not os.access(out, os.W_OK):
+        raise ProblemError("--out", str(out), "directory is not writable", "command line")
+
+
+def _write(out: Path, summary: dict, results: dict, plot: bool) -> None:
+    (out / "result.json").write_text(json.dumps(summary, indent=2) + "\n")
+    for name, result in results.items():
+        if result.trajectory:
+            result.write_csv(out / f"trajectory_{name}.csv")
+    if plot:
+        from . import plots  # matplotlib only when asked for
+        plots.write_all(results, out)
+
+
+ROWS = (
+    ("status", "", lambda r: r.status),
+    ("effective radius R_eff", "m", lambda r: f"{r.effective_radius:.4f}"),
+    ("steady-state radius", "m", lambda r: f"{r.steady_state_radius:.4f}"),
+    ("road width", "m", lambda r: f"{r.width:.4f}"),
+    ("final time", "s", lambda r: f"{r.final_time:.4f}"),
+    ("peak lateral accel.", "g", lambda r: f"{r.max_lateral_acceleration / 9.81:.4f}"),
+    ("steady-state lat. accel.", "g", lambda r: f"{r.steady_state_lateral_acceleration / 9.81:.4f}"),
+    ("min wheel load", "N", lambda r: f"{r.min_wheel_load:.1f}"),
+    ("limited by", "", lambda r: r.limited_by),
+    ("iterations", "", lambda r: str(r.iterations)),
+    ("build time", "s", lambda r: f"{r.build_time:.3f}"),
+    ("solve time", "s", lambda r: f"{r.solve_time:.3f}"),
+)
+
+
+def table(name: str, results: dict, ratio: float | None) -> str:
+    """Models side by side, one metric a row, then the four-wheel/bicycle radius ratio."""
+    names = list(results)
+    label_w = max(len(f"{label} [{unit}]") for label, unit, _ in ROWS)
+    col_w = max(14, *(len(n) for n in names))
+    lines = [f"problem: {name}", f"{'':<{label_w}}" + "".join(f"  {n:>{col_w}}" for n in names)]
+    for label, unit, cell in ROWS:
+        text = f"{label} [{unit}]" if unit else label
+        lines.append(f"{text:<{label_w}}" + "".join(f"  {cell(results[n]):>{col_w}}" for n in names))
+    if ratio is not None:
+        lines.append(f"\nfour-wheel / bicycle radius ratio: {ratio:.4f}")
+    return "\n".join(lines)

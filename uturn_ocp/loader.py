@@ -1,0 +1,94 @@
+"""YAML -> Problem: the only module that reads YAML. Also dotted-path overrides.
+
+``load(path)`` reads with a safe loader and validates; ``default_path()`` is the bundled NVF
+problem (shipped inside the package, so it works after a plain ``pip install``);
+``override(problem, {"vehicle.mass": 350})`` returns a new, re-validated problem.
+"""
+from __future__ import annotations
+
+import copy
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from .problem import Problem, ProblemError, parse
+
+DEFAULT_PROBLEM = "nvf.yaml"
+
+
+def bundled_problems() -> list[Path]:
+    """Paths of the problems shipped with the package."""
+    folder = resources.files("uturn_ocp") / "problems"
+    return sorted(Path(str(p)) for p in folder.iterdir() if p.name.endswith(".yaml"))
+
+
+def default_path() -> Path:
+    return Path(str(resources.files("uturn_ocp") / "problems" / DEFAULT_PROBLEM))
+
+
+def read_yaml(path: str | Path) -> dict:
+    """The raw mapping in a YAML file; a missing file or malformed YAML is a ProblemError."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ProblemError("", str(path), "file not found", str(path)) from None
+    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
+        raise ProblemError("", str(path), f"cannot read the file ({type(exc).__name__})",
+                           str(path)) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown place"
+        problem = getattr(exc, "problem", None) or "syntax error"
+        raise ProblemError("", where, f"malformed YAML ({problem})", str(path)) from None
+    return data
+
+
+def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Problem:
+    """Read, override and validate a problem file (None: the bundled NVF problem)."""
+    path = default_path() if path is None else Path(path)
+    data = read_yaml(path)
+    if overrides:
+        data = apply_overrides(data, overrides, str(path))
+    return parse(data, str(path))
+
+
+def override(problem: Problem, overrides: Mapping[str, Any], source: str = "<override>") -> Problem:
+    """A new problem with dotted-path values replaced, validated like a file."""
+    data = apply_overrides(problem.model_dump(), overrides, source)
+    return parse(data, source)
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``'vehicle.mass=350'`` -> ``('vehicle.mass', 350)``; the value is read as YAML."""
+    key, sep, value = text.partition("=")
+    if not sep or not key.strip():
+        raise ProblemError("--set", text, "must look like key.path=value")
+    try:
+        return key.strip(), yaml.safe_load(value)
+    except yaml.YAMLError:
+        raise ProblemError(key.strip(), value, "value is not valid YAML", "--set") from None
+
+
+def apply_overrides(data: Any, overrides: Mapping[str, Any], source: str) -> dict:
+    """Deep-copied ``data`` with each dotted key set; the path must lead through mappings."""
+    if not isinstance(data, dict):
+        raise ProblemError("", data, "the document must be a mapping of keys to values", source)
+    data = copy.deepcopy(data)
+    for key, value in overrides.items():
+        node = data
+        parts = key.split(".")
+        for i, part in enumerate(parts[:-1]):
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise ProblemError(".".join(parts[: i + 1]), child,
+                                   f"is not a section, cannot set {key}", source)
+            node = child
+        node[parts[-1]] = value
+    return data

@@ -1,0 +1,185 @@
+"""IPOPT on the parametric NLP: built once per structure, solved many times; never exits.
+
+``solve(problem, model)`` returns a :class:`Result` whatever IPOPT does: a failure is a status,
+not an exception (bad input is rejected earlier, by the loader).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from . import steady_state, vehicles
+from .problem import G, Problem
+from .result import Result
+from .transcription import Guess, Structure, Transcription, build
+from .vehicles import WHEELS
+
+MODELS = ("bicycle", "four_wheel")
+
+IPOPT_STATUS = {
+    "Solve_Succeeded": (True, "optimal solution found"),
+    "Solved_To_Acceptable_Level": (True, "solved to IPOPT's acceptable tolerance"),
+    "Infeasible_Problem_Detected": (False, "the turn is infeasible (constraints contradict)"),
+    "Search_Direction_Becomes_Too_Small": (False, "search direction became too small"),
+    "Diverging_Iterates": (False, "iterates diverged"),
+    "User_Requested_Stop": (False, "stopped by request"),
+    "Feasible_Point_Found": (False, "feasible point found, not optimal"),
+    "Maximum_Iterations_Exceeded": (False, "iteration limit reached (solver.max_iter)"),
+    "Restoration_Failed": (False, "feasibility restoration failed"),
+    "Error_In_Step_Computation": (False, "error in step computation"),
+    "Maximum_CpuTime_Exceeded": (False, "CPU time limit reached"),
+    "Maximum_WallTime_Exceeded": (False, "wall time limit reached"),
+    "Not_Enough_Degrees_Of_Freedom": (False, "too few degrees of freedom"),
+    "Invalid_Problem_Definition": (False, "invalid problem definition"),
+    "Invalid_Option": (False, "invalid IPOPT option (solver.ipopt)"),
+    "Invalid_Number_Detected": (False, "NaN or Inf in a function evaluation"),
+    "Unrecoverable_Exception": (False, "unrecoverable exception in IPOPT"),
+    "NonIpopt_Exception_Thrown": (False, "exception outside IPOPT"),
+    "Insufficient_Memory": (False, "out of memory"),
+    "Internal_Error": (False, "IPOPT internal error"),
+}
+"""IPOPT return status -> (success, message)."""
+
+WHEEL_LIFT_TOL = 1e-3
+"""A wheel whose minimum load is below this fraction of m g has lifted."""
+
+
+@dataclass
+class Built:
+    transcription: Transcription
+    solver: ca.Function
+    build_time: float
+
+
+def ipopt_options(settings) -> dict:
+    opts = {"ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
+            "ipopt.print_level": settings.print_level, "ipopt.sb": "yes",
+            "print_time": False}
+    opts.update({f"ipopt.{k}": v for k, v in settings.ipopt.items()})
+    return opts
+
+
+@lru_cache(maxsize=64)
+def _build(structure: Structure, options: tuple) -> Built:
+    start = time.perf_counter()
+    transcription = build(structure)
+    solver = ca.nlpsol(f"uturn_{structure.model}", "ipopt", transcription.nlp, dict(options))
+    return Built(transcription, solver, time.perf_counter() - start)
+
+
+def built(problem: Problem, model: str, intervals: int | None = None) -> Built:
+    """The (cached) NLP and solver for this problem's structure."""
+    options = tuple(sorted(ipopt_options(problem.solver).items()))
+    return _build(Structure.of(problem, model, intervals), options)
+
+
+def steady_guess(problem: Problem, model: str) -> tuple[steady_state.SteadyState, Guess]:
+    ss = steady_state.numerical(problem, model)
+    if ss.success and math.isfinite(ss.radius) and ss.ay > 0:
+        return ss, Guess(ss.radius, ss.beta, ss.r, ss.delta, ss.ay)
+    V = problem.manoeuvre.speed
+    R = V * V / G
+    return ss, Guess(R, 0.0, V / R, problem.vehicle.wheelbase / R, G)
+
+
+def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
+          warm_start: Result | None = None) -> Result:
+    """Tightest U-turn of ``model`` ('bicycle' or 'four_wheel') for ``problem``."""
+    if model not in MODELS:
+        raise ValueError(f"model must be one of {MODELS}, got {model!r}")
+    b = built(problem, model, intervals)
+    tr = b.transcription
+    ss, guess = steady_guess(problem, model)
+    P = tr.parameters(problem, guess)
+    args = dict(p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
+    if warm_start is not None and warm_start.warm and warm_start.warm["w"].size == tr.lbw.size:
+        args.update(x0=warm_start.warm["w"], lam_x0=warm_start.warm["lam_x"],
+                    lam_g0=warm_start.warm["lam_g"])
+        P = args["p"] = warm_start.warm["P"] * 0 + P  # same layout, this problem's numbers
+    else:
+        args["x0"] = tr.initial_guess(problem, guess, P)
+    start = time.perf_counter()
+    try:
+        sol = b.solver(**args)
+        stats = b.solver.stats()
+        status = stats.get("return_status", "unknown")
+        iterations = int(stats.get("iter_count", -1))
+    except RuntimeError as exc:  # CasADi raises on some evaluation errors
+        return _failed(problem, model, ss, b, "casadi_error", str(exc).splitlines()[0],
+                       time.perf_counter() - start)
+    solve_time = time.perf_counter() - start
+    success, message = IPOPT_STATUS.get(status, (False, status))
+    w = np.asarray(sol["x"]).ravel()
+    traj = sample(tr, w, P)
+    y = traj["y"]
+    loads = np.vstack([traj[f"Fz_{wh}"] for wh in WHEELS])
+    min_load = float(loads.min())
+    lifted = min_load <= WHEEL_LIFT_TOL * problem.vehicle.mass * G
+    return Result(
+        problem=problem.name, model=model, success=bool(success), status=status,
+        message=message, final_time=float(traj["t"][-1]),
+        effective_radius=float((y.max() - y.min()) / 2), width=float(y.max() - y.min()),
+        steady_state_radius=ss.radius, steady_state_lateral_acceleration=ss.ay,
+        steady_state_limited_by=ss.limited_by,
+        max_lateral_acceleration=float(np.max(np.abs(traj["ay"]))), min_wheel_load=min_load,
+        limited_by="wheel_lift" if lifted else "grip", iterations=iterations,
+        intervals=tr.structure.intervals, build_time=b.build_time, solve_time=solve_time,
+        trajectory=traj,
+        warm={"w": w, "lam_x": np.asarray(sol["lam_x"]).ravel(),
+              "lam_g": np.asarray(sol["lam_g"]).ravel(), "P": P})
+
+
+def _failed(problem, model, ss, b, status, message, solve_time) -> Result:
+    nan = float("nan")
+    return Result(problem.name, model, False, status, message, nan, nan, nan, ss.radius, ss.ay,
+                  ss.limited_by, nan, nan, "unknown", -1, b.transcription.structure.intervals,
+                  b.build_time, solve_time)
+
+
+def solve_models(problem: Problem, models=MODELS, intervals: int | None = None) -> dict:
+    """{model name: Result} for each requested model."""
+    return {m: solve(problem, m, intervals) for m in models}
+
+
+@lru_cache(maxsize=None)
+def _algebraic_solver(model: vehicles.VehicleModel) -> ca.Function:
+    x, u, z = ca.SX.sym("x", 6), ca.SX.sym("u", 1), ca.SX.sym("z", 1)
+    p = ca.SX.sym("p", model.f.size1_in(3))
+    residual = model.f(x=x, u=u, z=z, p=p)["alg"]
+    return ca.rootfinder("ay_loop", "newton",
+                         ca.Function("alg", [z, ca.vertcat(x, u, p)], [residual]))
+
+
+def sample(tr: Transcription, w: np.ndarray, P: np.ndarray) -> dict:
+    """Trajectory columns (see ``result.CSV_COLUMNS``) at every node of the solution.
+
+    Where a_y is not a decision variable (t = 0, Legendre interval ends) it is found from
+    the algebraic loop by Newton's method.
+    """
+    raw = tr.unpack(w, P)
+    model = tr.model
+    n_p = model.f.size1_in(3)
+    p = P[:n_p]
+    X, U, Z = raw["X"], raw["U"], raw["Z"].copy()
+    rf = _algebraic_solver(model)
+    for i in np.flatnonzero(~raw["is_colloc"]):
+        neighbour = Z[i + 1] if i + 1 < len(Z) and np.isfinite(Z[i + 1]) else 0.0
+        Z[i] = float(rf(neighbour, np.r_[X[i], U[i], p]))
+    n = len(Z)
+    out = model.f.map(n)(X.T, U[None, :], Z[None, :], np.tile(p[:, None], (1, n)))
+    names = model.f.name_out()
+    o = {k: np.asarray(v) for k, v in zip(names, out)}
+    traj = {"t": raw["t"], "delta_rate": U, "ay": o["ay"].ravel(),
+            "alpha_f": o["alpha"][0], "alpha_r": o["alpha"][1]}
+    for i, name in enumerate(vehicles.STATES):
+        traj[name] = X[:, i]
+    for i, wh in enumerate(WHEELS):
+        traj[f"Fz_{wh}"] = o["Fz"][i]
+        traj[f"Fy_{wh}"] = o["Fy"][i]
+        traj[f"D_{wh}"] = o["D"][i]
+    return traj

@@ -1,0 +1,258 @@
+"""(vehicle model, manoeuvre, settings) -> parametric collocation NLP, its guess and ``unpack``.
+
+Knows nothing of YAML or IPOPT. The NLP is built once per :class:`Structure`; every number
+that may change between solves — vehicle and tyre parameters, speed, steering limits, the
+heading change and the variable scales — is an NLP parameter, so a new parameter set re-solves
+without rebuilding.
+
+Decision variables are scaled: x = s_x * x~ with nominal values from the steady-state limit.
+The steer angle is scaled by delta_max and the steer rate by delta_rate_max, so their limits are
+the simple bounds [-1, 1].
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import vehicles
+from .collocation import Collocation, coefficients
+from .problem import G, Problem
+from .tyres import TyreModel
+from .vehicles.base import STATES
+
+NX, NU, NZ = 6, 1, 1
+IX, IY, IPSI, IBETA, IR, IDELTA = range(NX)
+SCALE_NAMES = ("s_x", "s_y", "s_psi", "s_beta", "s_r", "s_ay", "s_T", "s_W")
+RHO = 1e-2
+OCP_PARAMS = ("delta_max", "delta_rate_max", "heading_change") + SCALE_NAMES
+
+
+@dataclass(frozen=True)
+class Structure:
+    """Everything that changes the shape of the NLP (so needs a new build)."""
+
+    model: str
+    tyre: TyreModel
+    scheme: str
+    degree: int
+    intervals: int
+    objective: str
+    exit: str
+
+    @classmethod
+    def of(cls, problem: Problem, model: str, intervals: int | None = None) -> "Structure":
+        t, m = problem.transcription, problem.manoeuvre
+        return cls(model, TyreModel.of(problem.tyre), t.scheme, t.degree,
+                   intervals or t.intervals, m.objective, m.exit)
+
+
+@dataclass(frozen=True)
+class Guess:
+    """A steady-state turn to start from: radius [m], sideslip [rad], yaw rate [rad/s],
+    steer [rad], lateral acceleration [m/s^2]."""
+
+    radius: float
+    beta: float
+    r: float
+    delta: float
+    ay: float
+
+
+@dataclass
+class Transcription:
+    structure: Structure
+    model: vehicles.VehicleModel
+    colloc: Collocation
+    nlp: dict
+    lbw: np.ndarray
+    ubw: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    index: dict = field(repr=False)
+
+    # --- numbers for one problem ------------------------------------------------------
+    def parameters(self, problem: Problem, guess: Guess) -> np.ndarray:
+        v, man = problem.vehicle, problem.manoeuvre
+        T0 = self._nominal_time(problem, guess)
+        scales = [guess.radius, guess.radius, math.pi, max(abs(guess.beta), 0.02),
+                  man.speed / guess.radius, guess.ay, T0, 2 * guess.radius]
+        return np.r_[self.model.param_values(problem), v.max_steer, v.max_steer_rate,
+                     man.heading_change, scales]
+
+    @staticmethod
+    def _nominal_time(problem: Problem, guess: Guess) -> float:
+        return problem.manoeuvre.heading_change * guess.radius / problem.manoeuvre.speed
+
+    def initial_guess(self, problem: Problem, guess: Guess, P: np.ndarray) -> np.ndarray:
+        """The steady-state circle, with the steer ramped in (and out, for a straight exit)
+        at the steer-rate limit so the guess starts and ends near the boundary conditions."""
+        s = self.structure
+        V, chi_f = problem.manoeuvre.speed, problem.manoeuvre.heading_change
+        T = self._nominal_time(problem, guess)
+        ramp = max(abs(guess.delta) / problem.vehicle.max_steer_rate, 1e-6)
+        times, _ = self._time_grid(T)
+
+        def profile(t):
+            up = np.clip(t / ramp, 0, 1)
+            return np.minimum(up, np.clip((T - t) / ramp, 0, 1)) if s.exit == "straight" else up
+
+        def state(t):
+            chi = chi_f * t / T
+            w = profile(t)
+            R = guess.radius
+            return np.array([R * np.sin(chi), R * (1 - np.cos(chi)), chi - w * guess.beta,
+                             w * guess.beta, w * guess.r, w * guess.delta])
+
+        w0 = np.zeros(self.nlp["x"].numel())
+        sx, sz = self._state_scale(P), self._ocp(P, "s_ay")
+        idx = self.index
+        w0[idx["T"]] = 1.0
+        if "W" in idx:
+            w0[idx["W"]] = 1.0
+        h = T / s.intervals
+        for k in range(s.intervals + 1):
+            w0[idx["X"][k]] = state(k * h) / sx
+        for k in range(s.intervals):
+            for j in range(s.degree):
+                t = (k + self.colloc.tau[j + 1]) * h
+                w0[idx["Xc"][k, j]] = state(t) / sx
+                w0[idx["Z"][k, j]] = profile(t) * guess.ay / sz
+            t0, t1 = k * h, (k + 1) * h
+            w0[idx["U"][k]] = (profile(t1) - profile(t0)) * guess.delta / h / problem.vehicle.max_steer_rate
+        return np.clip(w0, self.lbw, self.ubw)
+
+    def _ocp(self, P, name: str) -> float:
+        """One of the OCP parameters (limits, heading change, scales) out of P."""
+        return float(P[self.model.f.size1_in(3) + OCP_PARAMS.index(name)])
+
+    def _state_scale(self, P) -> np.ndarray:
+        return np.array([self._ocp(P, n) for n in ("s_x", "s_y", "s_psi", "s_beta", "s_r",
+                                                    "delta_max")])
+
+    def _time_grid(self, T):
+        h = T / self.structure.intervals
+        return np.arange(self.structure.intervals + 1) * h, h
+
+    # --- reading a solution -------------------------------------------------------------
+    def unpack(self, w: np.ndarray, P: np.ndarray) -> dict:
+        """Sampled trajectory: interval starts and collocation points in time order.
+
+        Returns arrays t [s], X (n, 6), U (n,), Z (n,), and a flag per sample whether it is a
+        collocation point (where the algebraic a_y is a decision variable).
+        """
+        s, idx = self.structure, self.index
+        sx, su, sz = self._state_scale(P), self._ocp(P, "delta_rate_max"), self._ocp(P, "s_ay")
+        T = float(w[idx["T"]][0]) * self._ocp(P, "s_T")
+        h = T / s.intervals
+        t, X, U, Z, is_colloc = [0.0], [w[idx["X"][0]] * sx], [w[idx["U"][0]][0] * su], [np.nan], [False]
+        for k in range(s.intervals):
+            for j in range(s.degree):
+                t.append((k + self.colloc.tau[j + 1]) * h)
+                X.append(w[idx["Xc"][k, j]] * sx)
+                U.append(w[idx["U"][k]][0] * su)
+                Z.append(w[idx["Z"][k, j]][0] * sz)
+                is_colloc.append(True)
+            if self.colloc.tau[-1] < 1.0:
+                t.append((k + 1) * h)
+                X.append(w[idx["X"][k + 1]] * sx)
+                U.append(w[idx["U"][min(k + 1, s.intervals - 1)]][0] * su)
+                Z.append(np.nan)
+                is_colloc.append(False)
+        out = {"t": np.array(t), "X": np.array(X), "U": np.array(U), "Z": np.array(Z),
+               "is_colloc": np.array(is_colloc), "T": T}
+        if "W" in idx:
+            out["W"] = float(w[idx["W"]][0]) * self._ocp(P, "s_W")
+        return out
+
+
+def build(structure: Structure) -> Transcription:
+    model = vehicles.build(structure.model, structure.tyre)
+    colloc = coefficients(structure.degree, structure.scheme)
+    N, d = structure.intervals, structure.degree
+    n_p = model.f.size1_in(3)
+    P = ca.SX.sym("P", n_p + len(OCP_PARAMS))
+    p = P[:n_p]
+    q = dict(zip(model.param_names, ca.vertsplit(p)))
+    o = dict(zip(OCP_PARAMS, ca.vertsplit(P[n_p:])))
+    s_x = ca.vertcat(o["s_x"], o["s_y"], o["s_psi"], o["s_beta"], o["s_r"], o["delta_max"])
+    s_u, s_z = o["delta_rate_max"], o["s_ay"]
+
+    # decision-vector layout
+    counter = iter(range(10 ** 9))
+
+    def take(*shape):
+        return np.fromiter((next(counter) for _ in range(int(np.prod(shape)))), int).reshape(shape)
+
+    index = {"T": take(1)}
+    if structure.objective == "width":
+        index["W"] = take(1)
+    index["X"] = take(N + 1, NX)
+    index["Xc"] = take(N, d, NX)
+    index["U"] = take(N, NU)
+    index["Z"] = take(N, d, NZ)
+    n_w = next(counter)
+    w = ca.SX.sym("w", n_w)
+    lbw, ubw = np.full(n_w, -np.inf), np.full(n_w, np.inf)
+
+    T = w[index["T"][0]] * o["s_T"]
+    lbw[index["T"]], ubw[index["T"]] = 1e-2, 1e2
+    h = T / N
+
+    def X_of(i):
+        return w[i.tolist()] * s_x
+
+    # simple bounds: steer and steer rate scaled by their limits, y >= 0 for the width objective
+    for block in ("X", "Xc"):
+        lbw[index[block][..., IDELTA]], ubw[index[block][..., IDELTA]] = -1, 1
+        if structure.objective == "width":
+            lbw[index[block][..., IY]] = 0
+    lbw[index["U"]], ubw[index["U"]] = -1, 1
+    lbw[index["X"][0]] = ubw[index["X"][0]] = 0  # straight running at the origin
+    if structure.exit == "straight":
+        for i in (IBETA, IR, IDELTA):
+            lbw[index["X"][N, i]] = ubw[index["X"][N, i]] = 0
+
+    g, lbg, ubg = [], [], []
+
+    def constrain(expr, lo, hi):
+        g.append(expr)
+        n = expr.numel()
+        lbg.append(np.broadcast_to(lo, n))
+        ubg.append(np.broadcast_to(hi, n))
+
+    slip_lim = structure.tyre.slip_limit(q)
+    W = w[index["W"][0]] if "W" in index else None
+    for k in range(N):
+        X0 = X_of(index["X"][k])
+        Xc = [X0] + [X_of(index["Xc"][k, j]) for j in range(d)]
+        u = w[index["U"][k].tolist()] * s_u
+        for j in range(1, d + 1):
+            z = w[index["Z"][k, j - 1].tolist()] * s_z
+            out = model.f(x=Xc[j], u=u, z=z, p=p)
+            slope = sum(colloc.C[r, j] * Xc[r] for r in range(d + 1))
+            constrain((slope - h * out["xdot"]) / s_x, 0, 0)
+            constrain(out["alg"] / s_z, 0, 0)
+            constrain(out["alpha"] / slip_lim, -1, 1)
+            if structure.model != "bicycle":
+                constrain(out["Fz"] / (q["m"] * G), 0, np.inf)
+            if W is not None:
+                constrain(Xc[j][IY] / o["s_W"] - W, -np.inf, 0)
+        end = sum(colloc.D[r] * Xc[r] for r in range(d + 1))
+        constrain((X_of(index["X"][k + 1]) - end) / s_x, 0, 0)
+    XN = X_of(index["X"][N])
+    constrain((XN[IPSI] + XN[IBETA] - o["heading_change"]) / math.pi, 0, 0)
+    if W is not None:
+        for k in range(N + 1):
+            constrain(X_of(index["X"][k])[IY] / o["s_W"] - W, -np.inf, 0)
+
+    # a small steer-rate penalty (relative weight RHO) picks one of the many near-equal
+    # bang-bang optima that the time objective alone leaves to chance
+    effort = sum(ca.sumsqr(w[index["U"][k].tolist()]) for k in range(N)) / N
+    objective = (W if W is not None else w[index["T"][0]]) + RHO * effort
+    nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
+    return Transcription(structure, model, colloc, nlp, lbw, ubw,
+                         np.concatenate(lbg).astype(float), np.concatenate(ubg).astype(float),
+                         index)
