@@ -1,0 +1,92 @@
+"""Grip curves and force laws: peaks, limits, smoothness, concavity."""
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from uturn_ocp import tyres
+
+
+def test_magic_formula_peaks_at_alpha_peak_with_value_D():
+    D, C, a_pk = 1500.0, 1.45, math.radians(8)
+    alpha = np.linspace(0, 0.5, 200001)
+    F = np.asarray(tyres.magic_formula(alpha, D, C, a_pk)).ravel()
+    assert abs(alpha[np.argmax(F)] - a_pk) < 1e-5
+    assert float(tyres.magic_formula(a_pk, D, C, a_pk)) == pytest.approx(D, rel=1e-12)
+    assert F.max() <= D
+    a = ca.SX.sym("a")
+    slope = ca.Function("s", [a], [ca.jacobian(tyres.magic_formula(a, D, C, a_pk), a)])
+    assert abs(float(slope(a_pk))) < 1e-8 * D
+    assert float(tyres.magic_formula(-0.05, D, C, a_pk)) == pytest.approx(
+        -float(tyres.magic_formula(0.05, D, C, a_pk)))
+
+
+def test_dugoff_linear_then_saturates_at_D_without_exceeding_it():
+    Fz, D, c_alpha = 1000.0, 1700.0, 18.0
+    small = 1e-3
+    assert float(tyres.dugoff(small, Fz, D, c_alpha)) == pytest.approx(c_alpha * Fz * math.tan(small))
+    alpha = np.linspace(-1.5, 1.5, 3001)
+    F = np.array([float(tyres.dugoff(a, Fz, D, c_alpha)) for a in alpha])
+    assert np.all(np.abs(F) <= D * (1 + 1e-12))
+    assert abs(F[-1]) == pytest.approx(D, rel=0.01)
+    assert np.all(np.diff(F) >= 0)  # monotone: no peak, only an asymptote
+
+
+def test_dugoff_value_and_slope_continuous_at_the_switch():
+    Fz, D, c_alpha = 1000.0, 1700.0, 18.0
+    switch = math.atan(D / (2 * c_alpha * Fz))  # q = D
+    a = ca.SX.sym("a")
+    F = tyres.dugoff(a, Fz, D, c_alpha)
+    f = ca.Function("f", [a], [F, ca.jacobian(F, a)])
+    lo, hi = f(switch - 1e-7), f(switch + 1e-7)
+    # the step 2e-7 rad times the slope 18 kN/rad is 4e-3 N: anything larger is a jump
+    assert abs(float(lo[0]) - float(hi[0])) <= 2e-7 * float(lo[1]) * 1.01
+    assert float(lo[1]) == pytest.approx(float(hi[1]), rel=1e-4)
+
+
+def test_linear_load_sensitivity_nominal_point_and_concavity():
+    assert tyres.linear_load_sensitivity(1000.0, 1.6, -0.2, 1000.0) == pytest.approx(1600.0)
+    F = np.linspace(0, 3000, 301)
+    D = tyres.linear_load_sensitivity(F, 1.6, -0.2, 1000.0)
+    assert np.all(np.diff(D, 2) < 0)
+    assert np.allclose(np.diff(tyres.linear_load_sensitivity(F, 1.6, 0.0, 1000.0), 2), 0)
+
+
+FZ = [0.0, 500.0, 1000.0, 1500.0, 2000.0, 2500.0, 3000.0]
+DMAX = [0.0, 850.0, 1600.0, 2250.0, 2800.0, 3250.0, 3600.0]
+
+
+def test_table_interpolates_exactly_and_is_smooth_monotone_concave():
+    table = tyres.ConcaveTable.fit(FZ, DMAX)
+    np.testing.assert_allclose(table.numeric(FZ), DMAX, atol=1e-9)
+    assert table.is_concave()
+    F = np.linspace(0, 3500, 3501)
+    D = table.numeric(F)
+    assert np.all(np.diff(D) > 0)
+    assert np.all(np.diff(D, 2) <= 1e-9)
+    slope = table.slope(F)
+    np.testing.assert_allclose(slope[1:-1], (D[2:] - D[:-2]) / 2, rtol=1e-4)
+    assert np.max(np.abs(np.diff(slope))) < 0.01  # no kinks: slope changes gradually
+
+
+def test_table_with_a_convex_kink_is_not_concave():
+    bad = list(DMAX)
+    bad[3] = 2000.0  # slope 800 then 400 then 800: convex at 1500 N
+    assert not tyres.ConcaveTable.fit(FZ, bad).is_concave()
+
+
+def test_tyre_model_symbolic_and_numeric_agree():
+    class Law:
+        type, shape, alpha_peak = "magic_formula", 1.45, 0.14
+
+    class Grip:
+        type, mu_nom, k_mu, fz_nom = "linear_load_sensitivity", 1.6, -0.2, 1000.0
+
+    class Tyre:
+        grip, law = Grip, Law
+
+    model = tyres.TyreModel.of(Tyre)
+    q = dict(zip(model.param_names, model.values(Tyre)))
+    assert model.force(0.14, 1000.0, q) == pytest.approx(1600.0)
+    assert model.slip_limit(q) == 0.14
