@@ -25,15 +25,18 @@ def test_rear_limited_closed_form_matches_numerics(model, cg_height):
 
 @pytest.mark.parametrize("model", ["bicycle", "four_wheel"])
 def test_front_limited_closed_form_within_the_cos_delta_approximation(model):
-    """A front-heavy car is front-limited: in steady state F_yf cos delta = m a_y b / L, so
-    a_y <= a_y,closed cos delta. The optimum sits slightly below the front tyre's peak (more
-    steer costs more cos delta than it gains force), within 1% of that bound."""
+    """A front-heavy car is front-limited: in steady state F_yf cos delta = m a_y b / L, so the
+    front must give 1/cos delta more than the closed form (cos delta -> 1) asks. The numerical
+    limit is below the closed form and above closed * cos delta less 1% (the optimum sits just
+    below the front tyre's peak: more steer costs more cos delta than it gains force; with load
+    transfer a lower a_y also means less transfer, which lifts the bound a little)."""
     problem = loader.override(NVF, {"vehicle.weight_front": 0.6})
     closed = steady_state.closed_form(problem, model)
     numeric = steady_state.numerical(problem, model)
     assert numeric.success and numeric.limited_by == "front_grip"
-    bound = closed.ay * np.cos(numeric.delta)
-    assert 0.99 * bound <= numeric.ay <= bound * (1 + 1e-9)
+    assert 0.99 * closed.ay * np.cos(numeric.delta) <= numeric.ay < closed.ay
+    if model == "bicycle":  # static loads: the bound is exact
+        assert numeric.ay <= closed.ay * np.cos(numeric.delta) * (1 + 1e-9)
 
 
 def test_bicycle_limit_is_mu_of_the_limiting_axle():
