@@ -9,7 +9,7 @@
 from .loader import bundled_problems, default_path, load as load_problem, override
 from .problem import Problem, ProblemError
 from .result import Result, radius_ratio, report
-from .solve import MODELS, solve, solve_models
+from .solver import MODELS, solve, solve_models
 
 __all__ = ["load_problem", "override", "bundled_problems", "default_path", "Problem",
            "ProblemError", "Result", "radius_ratio", "report", "MODELS", "solve", "solve_models"]

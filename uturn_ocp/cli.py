@@ -13,7 +13,7 @@ from pathlib import Path
 from . import loader
 from .problem import ProblemError
 from .result import report
-from .solve import MODELS, solve_models
+from .solver import MODELS, solve_models
 
 EXIT_OK, EXIT_SOLVER, EXIT_INPUT = 0, 1, 2
 

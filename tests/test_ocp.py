@@ -1,0 +1,157 @@
+"""The optimal U-turn: physics checks on solved problems, not stored numbers."""
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from uturn_ocp import loader, solver as solve, vehicles
+from uturn_ocp.tyres import TyreModel
+
+NVF = loader.load(None)
+BUNDLED = {p.stem: loader.load(p) for p in loader.bundled_problems()}
+
+
+@pytest.fixture(scope="module")
+def nvf_results():
+    return solve.solve_models(NVF)
+
+
+@pytest.mark.parametrize("name", sorted(BUNDLED))
+def test_four_wheel_turns_wider_than_bicycle_and_near_steady_state(name):
+    results = solve.solve_models(BUNDLED[name])
+    for r in results.values():
+        assert r.success, (r.model, r.status)
+        # a transient entry and exit can only widen the steady-state half circle ...
+        assert r.effective_radius >= r.steady_state_radius * (1 - 1e-3)
+        # ... and only by a few percent
+        assert r.effective_radius <= r.steady_state_radius * 1.03
+    assert results["four_wheel"].effective_radius > results["bicycle"].effective_radius
+
+
+@pytest.mark.parametrize("limit", [{"vehicle.cg_height": 0.0}, {"tyre.grip.k_mu": 0.0}])
+def test_four_wheel_reproduces_bicycle_without_load_transfer_effect(limit):
+    problem = loader.override(NVF, limit)
+    bike, four = solve.solve(problem, "bicycle"), solve.solve(problem, "four_wheel")
+    assert bike.success and four.success
+    assert four.effective_radius == pytest.approx(bike.effective_radius, rel=1e-6)
+    assert four.final_time == pytest.approx(bike.final_time, rel=1e-6)
+
+
+@pytest.mark.parametrize("model", ["bicycle", "four_wheel"])
+def test_solution_meets_boundary_conditions_and_limits(nvf_results, model):
+    r = nvf_results[model]
+    t = r.trajectory
+    v = NVF.vehicle
+    for key in ("x", "y", "psi", "beta", "r", "delta"):
+        assert t[key][0] == 0.0
+    assert r.course_angle[-1] == pytest.approx(math.pi, abs=1e-8)
+    for key in ("beta", "r", "delta"):
+        assert t[key][-1] == pytest.approx(0.0, abs=1e-9)
+    tol = 1e-7
+    assert np.all(np.abs(t["delta"]) <= v.max_steer + tol)
+    assert np.all(np.abs(t["delta_rate"]) <= v.max_steer_rate + tol)
+    assert np.all(np.abs(t["alpha_f"]) <= NVF.tyre.slip_limit + tol)
+    assert np.all(np.abs(t["alpha_r"]) <= NVF.tyre.slip_limit + tol)
+    for w in vehicles.WHEELS:
+        assert np.all(t[f"Fz_{w}"] >= -tol)
+        assert np.all(np.abs(t[f"Fy_{w}"]) <= t[f"D_{w}"] * (1 + tol))
+    assert r.max_lateral_acceleration <= 1.02 * r.steady_state_lateral_acceleration
+
+
+def reintegrate(problem, result):
+    """Integrate the DAE with IDAS under the optimal piecewise-constant steer rate, from the
+    initial state only, and return the state at each interval end beside the collocated one."""
+    model = vehicles.build(result.model, TyreModel.of(problem.tyre))
+    n_p = model.f.size1_in(3)
+    x, z = ca.SX.sym("x", 6), ca.SX.sym("z", 1)
+    up = ca.SX.sym("up", 1 + n_p)
+    out = model.f(x=x, u=up[0], z=z, p=up[1:])
+    N, d = result.intervals, problem.transcription.degree
+    T = result.final_time
+    F = ca.integrator("F", "idas", {"x": x, "z": z, "p": up, "ode": out["xdot"],
+                                    "alg": out["alg"]}, 0, T / N,
+                      {"abstol": 1e-10, "reltol": 1e-10, "max_num_steps": 100000})
+    traj = result.trajectory
+    states = np.column_stack([traj[k] for k in vehicles.STATES])
+    p = model.param_values(problem)
+    xk, zk = states[0], 0.0
+    integrated, collocated = [], []
+    for k in range(N):
+        u = traj["delta_rate"][k * d + 1]
+        step = F(x0=xk, z0=zk, p=np.r_[u, p])
+        xk, zk = np.asarray(step["xf"]).ravel(), float(step["zf"])
+        integrated.append(xk)
+        collocated.append(states[(k + 1) * d])
+    return np.array(integrated), np.array(collocated)
+
+
+def deviation(problem, model):
+    """Largest position [m] and heading [rad] gap between re-integration and collocation."""
+    result = solve.solve(problem, model)
+    assert result.success
+    try:
+        integrated, collocated = reintegrate(problem, result)
+    except RuntimeError:  # IDAS gave up: the controls do not reproduce the path at all
+        return math.inf, math.inf
+    gap = integrated - collocated
+    return np.max(np.hypot(gap[:, 0], gap[:, 1])), np.max(np.abs(gap[:, 2]))
+
+
+@pytest.mark.parametrize("model", ["bicycle", "four_wheel"])
+def test_independent_reintegration_follows_the_collocated_path(model):
+    """Open-loop re-integration of the optimal controls stays within 1 cm over the whole turn
+    at N = 120. (The exit, with a saturated rear axle, is open-loop unstable: at the default
+    N = 60 the four-wheel path drifts 7 cm in the last quarter while it agrees to 0.1 mm
+    before; the gap shrinks about 10x per doubling of N.)"""
+    fine = loader.override(NVF, {"transcription.intervals": 120})
+    position, heading = deviation(fine, model)
+    assert position < 0.01, position
+    assert heading < 1e-2, heading
+    coarse = loader.override(NVF, {"transcription.intervals": 6, "transcription.degree": 1})
+    assert deviation(coarse, model)[0] > 10 * position  # the check can fail
+
+
+def test_narrowest_road_objective(nvf_results):
+    problem = loader.override(NVF, {"manoeuvre.objective": "width"})
+    r = solve.solve(problem, "four_wheel")
+    assert r.success, r.status
+    y = r.trajectory["y"]
+    assert y.min() >= -1e-8
+    assert r.width <= nvf_results["four_wheel"].width + 1e-6
+    assert r.width >= 2 * r.steady_state_radius * (1 - 1e-3)
+
+
+def test_free_exit_is_faster_than_straight_exit(nvf_results):
+    free = solve.solve(loader.override(NVF, {"manoeuvre.exit": "free"}), "four_wheel")
+    assert free.success
+    assert free.final_time < nvf_results["four_wheel"].final_time
+
+
+def test_legendre_and_radau_agree(nvf_results):
+    legendre = solve.solve(loader.override(NVF, {"transcription.scheme": "legendre"}), "four_wheel")
+    assert legendre.success
+    assert legendre.effective_radius == pytest.approx(
+        nvf_results["four_wheel"].effective_radius, rel=0.01)
+
+
+def test_wheel_lift_bounds_a_tall_car():
+    tall = loader.override(NVF, {"vehicle.cg_height": 0.6})
+    r = solve.solve(tall, "four_wheel")
+    assert r.success, r.status
+    assert r.limited_by == "wheel_lift" and r.steady_state_limited_by == "wheel_lift"
+    assert r.min_wheel_load == pytest.approx(0.0, abs=1e-3 * 400 * 9.81)
+
+
+def test_solver_failure_is_a_status_not_an_exception():
+    r = solve.solve(loader.override(NVF, {"solver.max_iter": 3}), "four_wheel")
+    assert not r.success
+    assert r.status == "Maximum_Iterations_Exceeded"
+    assert "iteration" in r.message
+
+
+def test_one_build_serves_every_parameter_set():
+    heavy = loader.override(NVF, {"vehicle.mass": 450.0, "manoeuvre.speed": 11.0})
+    assert solve.built(NVF, "four_wheel") is solve.built(heavy, "four_wheel")
+    light, heavy_r = solve.solve(NVF, "four_wheel"), solve.solve(heavy, "four_wheel")
+    assert heavy_r.success and heavy_r.effective_radius > light.effective_radius
