@@ -1,0 +1,84 @@
+"""The command line end to end, through a subprocess, as a user runs it."""
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from uturn_ocp.result import CSV_COLUMNS, METRICS
+
+ROOT = Path(__file__).resolve().parents[1]
+FAST = ["-N", "20"]
+
+
+def run(*args, cwd=None):
+    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg", OMP_NUM_THREADS="1")
+    return subprocess.run([sys.executable, "-m", "uturn_ocp", *args], capture_output=True,
+                          text=True, env=env, cwd=cwd or ROOT, timeout=300)
+
+
+def test_table_shows_both_models_and_the_ratio():
+    proc = run("solve", *FAST)
+    assert proc.returncode == 0, proc.stderr
+    out = proc.stdout
+    assert "problem: nvf" in out
+    assert "bicycle" in out and "four_wheel" in out
+    for label in ("effective radius R_eff [m]", "road width [m]", "final time [s]",
+                  "steady-state radius [m]", "peak lateral accel. [g]", "iterations",
+                  "solve time [s]"):
+        assert label in out
+    ratio = float(out.split("radius ratio:")[1].split()[0])
+    assert ratio > 1.0
+
+
+def test_json_is_one_object_with_the_promised_keys():
+    proc = run("solve", *FAST, "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)  # exactly one JSON document, nothing else on stdout
+    assert data["problem"] == "nvf"
+    assert set(data["results"]) == {"bicycle", "four_wheel"}
+    for metrics in data["results"].values():
+        assert set(METRICS) <= set(metrics)
+        assert metrics["success"] is True
+    bike, four = (data["results"][m]["effective_radius"] for m in ("bicycle", "four_wheel"))
+    assert data["radius_ratio"] == pytest.approx(four / bike)
+
+
+def test_out_and_plot_write_json_csv_and_figures(tmp_path):
+    proc = run("solve", *FAST, "--out", str(tmp_path / "run"), "--plot", "--json")
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "run"
+    assert json.loads((out / "result.json").read_text()) == json.loads(proc.stdout)
+    for model in ("bicycle", "four_wheel"):
+        with open(out / f"trajectory_{model}.csv") as fh:
+            rows = list(csv.reader(fh))
+        assert tuple(rows[0]) == CSV_COLUMNS
+        assert len(rows) == 1 + 20 * 3 + 1  # t = 0 and every Radau point
+        data = {k: [float(r[i]) for r in rows[1:]] for i, k in enumerate(rows[0])}
+        assert data["t"][0] == 0 and all(b > a for a, b in zip(data["t"], data["t"][1:]))
+    for name in ("trajectory", "steering", "course_angle", "wheel_loads", "grip_utilisation"):
+        assert (out / f"{name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_one_model_and_overrides(tmp_path):
+    proc = run("solve", str(ROOT / "problems" / "nvf_high_cg.yaml"), *FAST, "--model",
+               "four_wheel", "--set", "vehicle.mass=380", "--json")
+    assert proc.returncode == 0, proc.stderr
+    data = json.loads(proc.stdout)
+    assert list(data["results"]) == ["four_wheel"] and data["radius_ratio"] is None
+
+
+def test_solver_failure_exits_1_with_the_ipopt_status():
+    proc = run("solve", *FAST, "--set", "solver.max_iter=2")
+    assert proc.returncode == 1
+    assert "Maximum_Iterations_Exceeded" in proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert "Maximum_Iterations_Exceeded" in proc.stdout  # the table still shows what was found
+
+
+def test_plot_without_out_is_bad_input():
+    proc = run("solve", "--plot")
+    assert proc.returncode == 2 and "--out" in proc.stderr
