@@ -13,7 +13,7 @@ from typing import Any, Mapping
 
 import yaml
 
-from .problem import Problem, ProblemError, parse
+from .problem import NO_VALUE, Problem, ProblemError, parse, require_mapping
 
 DEFAULT_PROBLEM = "nvf.yaml"
 
@@ -28,24 +28,23 @@ def default_path() -> Path:
     return Path(str(resources.files("uturn_ocp") / "problems" / DEFAULT_PROBLEM))
 
 
-def read_yaml(path: str | Path) -> dict:
-    """The raw mapping in a YAML file; a missing file or malformed YAML is a ProblemError."""
+def read_yaml(path: str | Path) -> Any:
+    """The raw document in a YAML file; an unreadable file or malformed YAML is a ProblemError."""
     path = Path(path)
     try:
         text = path.read_text()
     except FileNotFoundError:
-        raise ProblemError("", str(path), "file not found", str(path)) from None
-    except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
-        raise ProblemError("", str(path), f"cannot read the file ({type(exc).__name__})",
-                           str(path)) from None
+        raise ProblemError("", NO_VALUE, "file not found", str(path)) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = getattr(exc, "strerror", None) or type(exc).__name__
+        raise ProblemError("", NO_VALUE, f"cannot read the file ({reason})", str(path)) from None
     try:
-        data = yaml.safe_load(text)
+        return yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown place"
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         problem = getattr(exc, "problem", None) or "syntax error"
-        raise ProblemError("", where, f"malformed YAML ({problem})", str(path)) from None
-    return data
+        raise ProblemError(where, NO_VALUE, f"malformed YAML ({problem})", str(path)) from None
 
 
 def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = None) -> Problem:
@@ -67,18 +66,17 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     """``'vehicle.mass=350'`` -> ``('vehicle.mass', 350)``; the value is read as YAML."""
     key, sep, value = text.partition("=")
     if not sep or not key.strip():
-        raise ProblemError("--set", text, "must look like key.path=value")
+        raise ProblemError("--set", text, "must look like key.path=value", "command line")
     try:
         return key.strip(), yaml.safe_load(value)
     except yaml.YAMLError:
-        raise ProblemError(key.strip(), value, "value is not valid YAML", "--set") from None
+        raise ProblemError(f"--set {key.strip()}", value, "value is not valid YAML",
+                           "command line") from None
 
 
 def apply_overrides(data: Any, overrides: Mapping[str, Any], source: str) -> dict:
     """Deep-copied ``data`` with each dotted key set; the path must lead through mappings."""
-    if not isinstance(data, dict):
-        raise ProblemError("", data, "the document must be a mapping of keys to values", source)
-    data = copy.deepcopy(data)
+    data = copy.deepcopy(require_mapping(data, source))
     for key, value in overrides.items():
         node = data
         parts = key.split(".")

@@ -2,16 +2,18 @@
 
 A problem is a frozen tree of pydantic models: ``vehicle``, ``tyre`` (``grip`` curve and
 lateral-force ``law``), ``manoeuvre``, ``transcription`` and ``solver``. Every quantity is SI:
-metres, kilograms, seconds, newtons, radians. Unknown keys and wrong types are rejected
-(strict mode: a quoted ``"400"`` is not a mass); physically impossible values are rejected
-by :func:`check_physics` with the key path, the value and what is allowed.
+metres, kilograms, seconds, newtons, radians. Unknown keys, wrong types, nan and inf are
+rejected (strict mode: a quoted ``"400"`` is not a mass, an integer ``400`` is); physically
+impossible values are rejected by :func:`check_physics`. Every error names the key path, the
+value and what is allowed.
 
 Library code raises :class:`ProblemError`; only the command line turns it into an exit code.
 """
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Optional, Union
+import types
+from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origin
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -31,8 +33,8 @@ class ProblemError(ValueError):
 
     def _text(self) -> str:
         where = f"{self.path}: " if self.path else ""
-        got = "" if self.value is _MISSING else f", got {self.value!r}"
-        return f"{self.source}: {where}{self.allowed}{got}"
+        got = "" if self.value is NO_VALUE else f", got {_clip(repr(self.value))}"
+        return f"{self.source}: {where}{self.allowed}{got}".replace("\n", " ")  # one line
 
     def with_source(self, source: str) -> "ProblemError":
         return ProblemError(self.path, self.value, self.allowed, source)
@@ -41,11 +43,16 @@ class ProblemError(ValueError):
         return self._text()
 
 
-_MISSING = object()
+NO_VALUE = object()
+"""The ``value`` of a ProblemError about something absent (a missing key or file)."""
+
+
+def _clip(text: str, width: int = 120) -> str:
+    return text if len(text) <= width else text[: width - 3] + "..."
 
 
 class _Frozen(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 Positive = Annotated[float, Field(gt=0)]
@@ -104,7 +111,9 @@ class LinearLoadSensitivity(_Frozen):
 
     type: Literal["linear_load_sensitivity"]
     mu_nom: Positive = Field(description="mu_nom, peak friction coefficient at F_z,nom [-]")
-    k_mu: float = Field(description="k_mu, load sensitivity of mu per unit relative load [-]; <= 0")
+    k_mu: Annotated[float, Field(le=0)] = Field(
+        description="k_mu, load sensitivity of mu per unit relative load [-]; <= 0 (concave D)"
+    )
     fz_nom: Positive = Field(description="F_z,nom, nominal tyre load [N]")
 
 
@@ -186,63 +195,12 @@ class Problem(_Frozen):
     solver: Solver = Field(default_factory=Solver)
 
 
-def _describe(error: dict) -> str:
-    kind, ctx = error["type"], error.get("ctx", {})
-    if kind == "extra_forbidden":
-        return "unknown key"
-    if kind == "missing":
-        return "required key is missing"
-    if kind == "literal_error":
-        return f"must be one of {ctx.get('expected')}"
-    bounds = {"greater_than": "> {gt}", "greater_than_equal": ">= {ge}",
-              "less_than": "< {lt}", "less_than_equal": "<= {le}"}
-    if kind in bounds:
-        return "must be " + bounds[kind].format(**{k: _fmt(v) for k, v in ctx.items()})
-    return error["msg"][0].lower() + error["msg"][1:]
-
-
-def _fmt(v: Any) -> str:
-    return f"{v:.6g}" if isinstance(v, float) else str(v)
-
-
-def _allowed_keys(model: type[BaseModel], loc: tuple) -> str:
-    """The keys allowed beside an unknown one, for the error message."""
-    node: Any = model
-    for part in loc[:-1]:
-        if isinstance(part, int) or node is None:
-            return ""
-        field = node.model_fields.get(part) if hasattr(node, "model_fields") else None
-        node = _model_of(field.annotation) if field else None
-    return ", ".join(node.model_fields) if node is not None and hasattr(node, "model_fields") else ""
-
-
-def _model_of(annotation: Any) -> Any:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()):
-        found = _model_of(arg)
-        if found is not None:
-            return found
-    return None
-
-
 def parse(data: Any, source: str = "<problem>") -> Problem:
     """Validate a plain mapping (e.g. from YAML) into a :class:`Problem`, then check its physics."""
-    if not isinstance(data, dict):
-        raise ProblemError("", data if not isinstance(data, str) else data[:40],
-                           "the document must be a mapping of keys to values", source)
     try:
-        problem = Problem.model_validate(data)
+        problem = Problem.model_validate(require_mapping(data, source))
     except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p in _UNION_TAGS))
-        path = ".".join(str(p) for p in loc)
-        allowed = _describe(err)
-        if err["type"] == "extra_forbidden":
-            keys = _allowed_keys(Problem, loc)
-            allowed += f"; allowed keys: {keys}" if keys else ""
-        value = _MISSING if err["type"] == "missing" else err.get("input")
-        raise ProblemError(path, value, allowed, source) from None
+        raise _from_pydantic(exc.errors(), source) from None
     try:
         check_physics(problem)
     except ProblemError as exc:
@@ -250,7 +208,81 @@ def parse(data: Any, source: str = "<problem>") -> Problem:
     return problem
 
 
-_UNION_TAGS = {"linear_load_sensitivity", "table", "magic_formula", "dugoff"}
+def require_mapping(data: Any, source: str) -> dict:
+    """``data`` itself if it is a mapping (a YAML document must be one), else a ProblemError."""
+    if not isinstance(data, dict):
+        raise ProblemError("", data, "the document must be a mapping of keys to values", source)
+    return data
+
+
+_TYPES = {"string_type": "a string", "int_type": "an integer", "float_type": "a number",
+          "finite_number": "a finite number", "bool_type": "true or false", "list_type": "a list",
+          "dict_type": "a mapping", "model_type": "a mapping", "model_attributes_type": "a mapping"}
+_BOUNDS = {"greater_than": "> {gt}", "greater_than_equal": ">= {ge}", "less_than": "< {lt}",
+           "less_than_equal": "<= {le}", "too_short": "at least {min_length} items long"}
+
+
+def _from_pydantic(errors: list[dict], source: str) -> ProblemError:
+    """The first error pydantic found, as key path, value given and what is allowed."""
+    err = errors[0]
+    kind, ctx, value = err["type"], err.get("ctx", {}), err.get("input")
+    path, owner, node = _walk(err["loc"])
+    if kind in ("union_tag_invalid", "union_tag_not_found"):  # a bad or missing grip/law type
+        key = ctx["discriminator"].strip("'")
+        path.append(key)
+        value = value.get(key, NO_VALUE)
+        allowed = "must be one of " + ", ".join(repr(_label(m)) for m in get_args(node))
+        allowed = allowed if value is not NO_VALUE else "required key is missing; " + allowed
+    elif kind in _TYPES:  # a union reports one such error per member type
+        wanted = [_TYPES[e["type"]] for e in errors
+                  if e["type"] in _TYPES and _walk(e["loc"])[0] == path]
+        allowed = "must be " + " or ".join(dict.fromkeys(wanted))
+    elif kind in _BOUNDS:
+        allowed = "must be " + _BOUNDS[kind].format(**{k: _fmt(v) for k, v in ctx.items()})
+    elif kind == "extra_forbidden":
+        allowed = "unknown key; allowed keys: " + ", ".join(owner.model_fields)
+    elif kind == "missing":
+        allowed, value = "required key is missing", NO_VALUE
+    elif kind == "literal_error":
+        allowed = f"must be one of {ctx['expected']}"
+    else:
+        allowed = err["msg"][0].lower() + err["msg"][1:]
+    return ProblemError(".".join(str(p) for p in path), value, allowed, source)
+
+
+def _walk(loc: tuple) -> tuple[list, Any, Any]:
+    """Follow a pydantic error location through the schema. Returns the key path without the
+    labels pydantic inserts for union members (a grip/law tag, or 'str'/'int'/'float'), the
+    model owning the last key (None if a list index or dict key) and the annotation there."""
+    path: list = []
+    owner, node = None, Problem
+    for part in loc:
+        members = [m for m in get_args(node) if m is not type(None)] if _is_union(node) else [node]
+        if len(members) > 1:  # ``part`` labels the member that failed
+            node = next((m for m in members if _label(m) == part), None)
+            continue
+        node = members[0]
+        path.append(part)
+        if isinstance(node, type) and issubclass(node, BaseModel):
+            owner, field = node, node.model_fields.get(part)
+            node = field.annotation if field else None
+        else:
+            owner, node = None, (get_args(node) or (None,))[-1]
+    return path, owner, node
+
+
+def _is_union(annotation: Any) -> bool:
+    return get_origin(annotation) in (Union, types.UnionType)
+
+
+def _label(member: Any) -> str:
+    """How pydantic names a union member in an error location: its ``type`` tag or its name."""
+    tag = getattr(member, "model_fields", {}).get("type")
+    return get_args(tag.annotation)[0] if tag else getattr(member, "__name__", "")
+
+
+def _fmt(v: Any) -> str:
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
 def check_physics(problem: Problem) -> None:
@@ -258,16 +290,13 @@ def check_physics(problem: Problem) -> None:
     over the loads the car can reach, 0 < F_z <= 2 max(F_zf0, F_zr0)."""
     fz_max = problem.vehicle.max_wheel_load
     grip = problem.tyre.grip
-    loads = np.linspace(fz_max * 1e-3, fz_max, 400)
+    reach = f"up to {fz_max:.0f} N, the largest wheel load this car can reach"
     if isinstance(grip, LinearLoadSensitivity):
-        if grip.k_mu > 0:
+        # k_mu <= 0 makes D/F_z non-increasing, so D > 0 on (0, fz_max] iff D(fz_max) > 0
+        if tyres.linear_load_sensitivity(fz_max, grip.mu_nom, grip.k_mu, grip.fz_nom) <= 0:
+            k_min = -grip.mu_nom * grip.fz_nom / (fz_max - grip.fz_nom)
             raise ProblemError("tyre.grip.k_mu", grip.k_mu,
-                               "must be <= 0 (a grip curve convex in load is not physical)")
-        d = tyres.linear_load_sensitivity(loads, grip.mu_nom, grip.k_mu, grip.fz_nom)
-        if np.min(d) <= 0:
-            raise ProblemError("tyre.grip.k_mu", grip.k_mu,
-                               f"makes the grip curve D(F_z) non-positive below {fz_max:.0f} N, "
-                               "the largest wheel load this car can reach")
+                               f"must be > {k_min:.4g} so that D(F_z) stays positive {reach}")
     else:
         fz, d_points = np.asarray(grip.fz), np.asarray(grip.fy_max)
         if fz.size != d_points.size:
@@ -282,10 +311,7 @@ def check_physics(problem: Problem) -> None:
         if not table.is_concave():
             raise ProblemError("tyre.grip.fy_max", grip.fy_max,
                                "must be concave in load (each slope no steeper than the one before)")
-        d = table.numeric(loads)
-        if np.min(d) <= 0 or np.min(table.slope(loads)) <= 0:
+        loads = np.linspace(fz_max * 1e-3, fz_max, 400)
+        if np.min(table.numeric(loads)) <= 0 or np.min(table.slope(loads)) <= 0:
             raise ProblemError("tyre.grip.fy_max", grip.fy_max,
-                               f"must give a positive, increasing D(F_z) up to {fz_max:.0f} N, "
-                               "the largest wheel load this car can reach")
-    if problem.tyre.slip_limit >= math.pi / 2:
-        raise ProblemError("tyre.law", problem.tyre.slip_limit, "slip limit must be < pi/2 rad")
+                               f"must give a positive, increasing D(F_z) {reach}")
