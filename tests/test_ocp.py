@@ -120,6 +120,8 @@ def test_narrowest_road_objective(nvf_results):
     assert y.min() >= -1e-8
     assert r.width <= nvf_results["four_wheel"].width + 1e-6
     assert r.width >= 2 * r.steady_state_radius * (1 - 1e-3)
+    # no stretched, under-resolved turn: about as long as the minimum-time one
+    assert r.final_time < 1.2 * nvf_results["four_wheel"].final_time
 
 
 def test_free_exit_is_faster_than_straight_exit(nvf_results):

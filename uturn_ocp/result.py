@@ -39,7 +39,7 @@ class Result:
     steady_state_limited_by: str
     max_lateral_acceleration: float
     min_wheel_load: float
-    limited_by: str                    # grip | wheel_lift
+    limited_by: str                    # grip | wheel_lift | steer_limit
     iterations: int
     intervals: int
     build_time: float

@@ -100,7 +100,8 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     if warm_start is not None and warm_start.warm and warm_start.warm["w"].size == tr.lbw.size:
         args.update(x0=warm_start.warm["w"], lam_x0=warm_start.warm["lam_x"],
                     lam_g0=warm_start.warm["lam_g"])
-        P = args["p"] = warm_start.warm["P"] * 0 + P  # same layout, this problem's numbers
+        # keep the scales the warm point was solved in, so it is the same point
+        P = args["p"] = tr.with_scales(P, warm_start.warm["P"])
     else:
         args["x0"] = tr.initial_guess(problem, guess, P)
     start = time.perf_counter()
@@ -120,6 +121,8 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     loads = np.vstack([traj[f"Fz_{wh}"] for wh in WHEELS])
     min_load = float(loads.min())
     lifted = min_load <= WHEEL_LIFT_TOL * problem.vehicle.mass * G
+    steer_bound = np.max(np.abs(traj["delta"])) >= problem.vehicle.max_steer * (1 - 1e-6)
+    limited_by = "wheel_lift" if lifted else "steer_limit" if steer_bound else "grip"
     return Result(
         problem=problem.name, model=model, success=bool(success), status=status,
         message=message, final_time=float(traj["t"][-1]),
@@ -127,7 +130,7 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
         steady_state_radius=ss.radius, steady_state_lateral_acceleration=ss.ay,
         steady_state_limited_by=ss.limited_by,
         max_lateral_acceleration=float(np.max(np.abs(traj["ay"]))), min_wheel_load=min_load,
-        limited_by="wheel_lift" if lifted else "grip", iterations=iterations,
+        limited_by=limited_by, iterations=iterations,
         intervals=tr.structure.intervals, build_time=b.build_time, solve_time=solve_time,
         trajectory=traj,
         warm={"w": w, "lam_x": np.asarray(sol["lam_x"]).ravel(),

@@ -35,8 +35,10 @@ class ClosedForm:
 def closed_form(problem: Problem, model: str) -> ClosedForm:
     """a_y,max = g min(a_f*, a_r*) for the linear-load-sensitivity curve (cos delta -> 1)."""
     grip = problem.tyre.grip
-    if not isinstance(grip, LinearLoadSensitivity):
-        raise ValueError("the closed form needs tyre.grip.type: linear_load_sensitivity")
+    if not isinstance(grip, LinearLoadSensitivity) or problem.tyre.law.type != "magic_formula":
+        # Dugoff only approaches D(F_z); its slip bound, not D, sets its limit
+        raise ValueError("the closed form needs tyre.grip.type: linear_load_sensitivity and "
+                         "tyre.law.type: magic_formula (a law that reaches D(F_z))")
     v = problem.vehicle
     mu0, k = grip.mu_nom - grip.k_mu, -grip.k_mu / grip.fz_nom
     Nf, Nr = v.static_wheel_loads

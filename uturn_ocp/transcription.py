@@ -27,6 +27,7 @@ NX, NU, NZ = 6, 1, 1
 IX, IY, IPSI, IBETA, IR, IDELTA = range(NX)
 SCALE_NAMES = ("s_x", "s_y", "s_psi", "s_beta", "s_r", "s_ay", "s_T", "s_W")
 RHO = 1e-2
+WIDTH_TIME_WEIGHT = 0.1
 OCP_PARAMS = ("delta_max", "delta_rate_max", "heading_change") + SCALE_NAMES
 
 
@@ -124,6 +125,13 @@ class Transcription:
             w0[idx["U"][k]] = (profile(t1) - profile(t0)) * guess.delta / h / problem.vehicle.max_steer_rate
         return np.clip(w0, self.lbw, self.ubw)
 
+    def with_scales(self, P: np.ndarray, scaled_in: np.ndarray) -> np.ndarray:
+        """``P`` with the variable scales of ``scaled_in`` (for a warm start from it)."""
+        out = np.array(P, dtype=float)
+        first = self.model.f.size1_in(3) + OCP_PARAMS.index(SCALE_NAMES[0])
+        out[first:] = scaled_in[first:]
+        return out
+
     def _ocp(self, P, name: str) -> float:
         """One of the OCP parameters (limits, heading change, scales) out of P."""
         return float(P[self.model.f.size1_in(3) + OCP_PARAMS.index(name)])
@@ -198,7 +206,9 @@ def build(structure: Structure) -> Transcription:
     lbw, ubw = np.full(n_w, -np.inf), np.full(n_w, np.inf)
 
     T = w[index["T"][0]] * o["s_T"]
-    lbw[index["T"]], ubw[index["T"]] = 1e-2, 1e2
+    # T in (0.01, 5) times the steady-state half-circle time: a constant-speed turn gains
+    # nothing from taking longer, and an unbounded T lets the width objective stretch the mesh
+    lbw[index["T"]], ubw[index["T"]] = 1e-2, 5.0
     h = T / N
 
     def X_of(i):
@@ -249,9 +259,12 @@ def build(structure: Structure) -> Transcription:
             constrain(X_of(index["X"][k])[IY] / o["s_W"] - W, -np.inf, 0)
 
     # a small steer-rate penalty (relative weight RHO) picks one of the many near-equal
-    # bang-bang optima that the time objective alone leaves to chance
+    # bang-bang optima that the time objective alone leaves to chance. The width objective
+    # also weighs time (WIDTH_TIME_WEIGHT): W alone is flat in T (straight running costs no
+    # width), and a stretched T coarsens the uniform mesh until the path cheats between nodes
     effort = sum(ca.sumsqr(w[index["U"][k].tolist()]) for k in range(N)) / N
-    objective = (W if W is not None else w[index["T"][0]]) + RHO * effort
+    T_scaled = w[index["T"][0]]
+    objective = (T_scaled if W is None else W + WIDTH_TIME_WEIGHT * T_scaled) + RHO * effort
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(structure, model, colloc, nlp, lbw, ubw,
                          np.concatenate(lbg).astype(float), np.concatenate(ubg).astype(float),
