@@ -21,7 +21,6 @@ from . import vehicles
 from .collocation import Collocation, coefficients
 from .problem import G, Problem
 from .tyres import TyreModel
-from .vehicles.base import STATES
 
 NX, NU, NZ = 6, 1, 1
 IX, IY, IPSI, IBETA, IR, IDELTA = range(NX)
@@ -91,10 +90,9 @@ class Transcription:
         """The steady-state circle, with the steer ramped in (and out, for a straight exit)
         at the steer-rate limit so the guess starts and ends near the boundary conditions."""
         s = self.structure
-        V, chi_f = problem.manoeuvre.speed, problem.manoeuvre.heading_change
+        chi_f = problem.manoeuvre.heading_change
         T = self._nominal_time(problem, guess)
         ramp = max(abs(guess.delta) / problem.vehicle.max_steer_rate, 1e-6)
-        times, _ = self._time_grid(T)
 
         def profile(t):
             up = np.clip(t / ramp, 0, 1)
@@ -139,10 +137,6 @@ class Transcription:
     def _state_scale(self, P) -> np.ndarray:
         return np.array([self._ocp(P, n) for n in ("s_x", "s_y", "s_psi", "s_beta", "s_r",
                                                     "delta_max")])
-
-    def _time_grid(self, T):
-        h = T / self.structure.intervals
-        return np.arange(self.structure.intervals + 1) * h, h
 
     # --- reading a solution -------------------------------------------------------------
     def unpack(self, w: np.ndarray, P: np.ndarray) -> dict:
