@@ -157,3 +157,12 @@ def test_one_build_serves_every_parameter_set():
     assert solve.built(NVF, "four_wheel") is solve.built(heavy, "four_wheel")
     light, heavy_r = solve.solve(NVF, "four_wheel"), solve.solve(heavy, "four_wheel")
     assert heavy_r.success and heavy_r.effective_radius > light.effective_radius
+
+
+def test_warm_start_from_a_neighbour_reaches_the_same_optimum(nvf_results):
+    neighbour = loader.override(NVF, {"vehicle.mass": 405.0})
+    cold = solve.solve(neighbour, "four_wheel")
+    warm = solve.solve(neighbour, "four_wheel", warm_start=nvf_results["four_wheel"])
+    assert cold.success and warm.success
+    assert warm.final_time == pytest.approx(cold.final_time, rel=1e-6)
+    assert warm.effective_radius == pytest.approx(cold.effective_radius, rel=1e-6)
