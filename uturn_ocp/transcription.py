@@ -199,7 +199,8 @@ def build(structure: Structure) -> Transcription:
     w = ca.SX.sym("w", n_w)
     lbw, ubw = np.full(n_w, -np.inf), np.full(n_w, np.inf)
 
-    T = w[index["T"][0]] * o["s_T"]
+    T_scaled = w[index["T"][0]]
+    T = T_scaled * o["s_T"]
     # T in (0.01, 5) times the steady-state half-circle time: a constant-speed turn gains
     # nothing from taking longer, and an unbounded T lets the width objective stretch the mesh
     lbw[index["T"]], ubw[index["T"]] = 1e-2, 5.0
@@ -257,7 +258,6 @@ def build(structure: Structure) -> Transcription:
     # also weighs time (WIDTH_TIME_WEIGHT): W alone is flat in T (straight running costs no
     # width), and a stretched T coarsens the uniform mesh until the path cheats between nodes
     effort = sum(ca.sumsqr(w[index["U"][k].tolist()]) for k in range(N)) / N
-    T_scaled = w[index["T"][0]]
     objective = (T_scaled if W is None else W + WIDTH_TIME_WEIGHT * T_scaled) + RHO * effort
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(structure, model, colloc, nlp, lbw, ubw,
