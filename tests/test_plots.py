@@ -74,6 +74,8 @@ def test_figures_are_built_from_results(results):
         assert fig.axes[-1].get_xlabel()
 
 
-def test_target_heading_is_the_terminal_course_angle(results):
+def test_target_heading_is_reached_by_the_terminal_course_angle(results):
     heading = uo.load_problem().manoeuvre.heading_change
-    assert plots.target_heading(results) == pytest.approx(heading, abs=1e-6)
+    assert plots.target_heading(results) == heading
+    for result in results.values():
+        assert result.course_angle[-1] == pytest.approx(heading, abs=1e-6)

@@ -133,11 +133,9 @@ def _per_time(results: dict[str, Result], ax, values: Callable[[Result], np.ndar
 
 
 def target_heading(results: dict[str, Result]) -> float | None:
-    """The heading change the turn had to reach [rad]: the terminal course angle of a
-    converged result (the OCP's end constraint chi(T) = heading change), else None."""
-    for result in _drawable(results).values():
-        if result.success:
-            return float(result.course_angle[-1])
+    """The heading change the turn had to reach [rad] (None for no results)."""
+    for result in results.values():
+        return result.heading_change
     return None
 
 
@@ -184,7 +182,7 @@ def steering_figure(results: dict[str, Result]) -> Figure:
 def course_angle_figure(results: dict[str, Result], heading_change: float | None = None) -> Figure:
     """Course angle chi = psi + beta [deg] vs time, with the target heading change dashed.
 
-    ``heading_change`` [rad] defaults to :func:`target_heading` (``Result`` does not carry it).
+    ``heading_change`` [rad] defaults to the results' own (:func:`target_heading`).
     """
     fig = Figure(figsize=(9, 5.5), layout="constrained")
     ax = fig.subplots()

@@ -13,7 +13,7 @@ from .vehicles import WHEELS
 METRICS = ("success", "status", "message", "final_time", "effective_radius", "width",
            "steady_state_radius", "steady_state_lateral_acceleration", "steady_state_limited_by",
            "max_lateral_acceleration", "min_wheel_load", "limited_by", "iterations",
-           "intervals", "build_time", "solve_time")
+           "intervals", "build_time", "solve_time", "heading_change", "attempts")
 """Keys of ``Result.metrics()`` (units: s, m, m/s^2, N)."""
 
 CSV_COLUMNS = ("t", "x", "y", "psi", "beta", "r", "delta", "delta_rate", "ay", "alpha_f",
@@ -44,7 +44,10 @@ class Result:
     intervals: int
     build_time: float
     solve_time: float
+    heading_change: float              # the course-angle change the turn had to reach [rad]
+    attempts: tuple = ("cold",)        # IPOPT option sets tried, in order (solver.OPTION_SETS)
     trajectory: dict = field(default_factory=dict, repr=False)
+    mesh: dict = field(default_factory=dict, repr=False)  # t (N+1,) [s], delta_rate (N,) [rad/s]
     warm: dict = field(default_factory=dict, repr=False)  # primal/dual for warm starts
 
     def metrics(self) -> dict:
@@ -56,6 +59,8 @@ class Result:
                 value = float(value) if math.isfinite(value) else None
             elif isinstance(value, np.integer):
                 value = int(value)
+            elif isinstance(value, tuple):
+                value = list(value)
             out[key] = value
         return out
 

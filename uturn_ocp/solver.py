@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import casadi as ca
@@ -56,25 +56,53 @@ class Built:
     build_time: float
 
 
-def ipopt_options(settings) -> dict:
+OPTION_SETS = {
+    "cold": {},
+    # from a converged neighbour: start the barrier small and keep the point (and its
+    # multipliers) where it is instead of pushing it into the interior
+    "warm": {"warm_start_init_point": "yes", "mu_init": 1e-5, "mu_strategy": "adaptive",
+             "warm_start_bound_push": 1e-8, "warm_start_mult_bound_push": 1e-8,
+             "warm_start_slack_bound_push": 1e-8},
+    # the last resort for a point that failed cold: a different barrier strategy and more room
+    "fallback": {"mu_strategy": "adaptive", "bound_push": 1e-2, "bound_frac": 1e-2},
+}
+"""IPOPT options added to the problem's own ``solver`` settings, per kind of attempt."""
+
+
+def ipopt_options(settings, kind: str = "cold") -> dict:
+    """CasADi nlpsol options: the problem's ``solver`` settings plus ``OPTION_SETS[kind]``;
+    the problem's ``solver.ipopt`` entries win over both."""
     opts = {"ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
             "ipopt.print_level": settings.print_level, "ipopt.sb": "yes",
             "print_time": False}
+    if kind == "fallback":
+        opts["ipopt.max_iter"] = 3 * settings.max_iter
+    opts.update({f"ipopt.{k}": v for k, v in OPTION_SETS[kind].items()})
     opts.update({f"ipopt.{k}": v for k, v in settings.ipopt.items()})
     return opts
 
 
-@lru_cache(maxsize=64)
-def _build(structure: Structure, options: tuple) -> Built:
+@lru_cache(maxsize=32)
+def _transcription(structure: Structure) -> tuple[Transcription, float]:
     start = time.perf_counter()
-    transcription = build(structure)
-    solver = ca.nlpsol(f"uturn_{structure.model}", "ipopt", transcription.nlp, dict(options))
-    return Built(transcription, solver, time.perf_counter() - start)
+    return build(structure), time.perf_counter() - start
 
 
-def built(problem: Problem, model: str, intervals: int | None = None) -> Built:
-    """The (cached) NLP and solver for this problem's structure."""
-    options = tuple(sorted(ipopt_options(problem.solver).items()))
+@lru_cache(maxsize=96)
+def _build(structure: Structure, options: tuple) -> Built:
+    tr, build_time = _transcription(structure)
+    start = time.perf_counter()
+    solver = ca.nlpsol(f"uturn_{structure.model}", "ipopt", tr.nlp, dict(options))
+    return Built(tr, solver, build_time + time.perf_counter() - start)
+
+
+def built(problem: Problem, model: str, intervals: int | None = None,
+          kind: str = "cold") -> Built:
+    """The (cached) NLP and its IPOPT solver for this problem's structure and option set.
+
+    The transcription is built once per structure and shared by the option sets.
+    """
+    options = tuple(sorted(ipopt_options(problem.solver, kind).items()))
     return _build(Structure.of(problem, model, intervals), options)
 
 
@@ -87,17 +115,31 @@ def steady_guess(problem: Problem, model: str) -> tuple[steady_state.SteadyState
     return ss, Guess(R, 0.0, V / R, problem.vehicle.wheelbase / R, G)
 
 
+def _can_warm(warm_start: Result | None, tr: Transcription) -> bool:
+    return (warm_start is not None and bool(warm_start.warm)
+            and warm_start.warm["w"].size == tr.lbw.size)
+
+
 def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
-          warm_start: Result | None = None) -> Result:
-    """Tightest U-turn of ``model`` ('bicycle' or 'four_wheel') for ``problem``."""
+          warm_start: Result | None = None, kind: str | None = None) -> Result:
+    """Tightest U-turn of ``model`` ('bicycle' or 'four_wheel') for ``problem``: one attempt.
+
+    ``warm_start``: a solved Result of the same structure to start from (primal and dual);
+    ``kind``: the IPOPT option set (``OPTION_SETS``), by default 'warm' with a usable warm
+    start and 'cold' without one.
+    """
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
-    b = built(problem, model, intervals)
-    tr = b.transcription
+    tr = built(problem, model, intervals).transcription
+    warm = _can_warm(warm_start, tr)
+    kind = kind or ("warm" if warm else "cold")
+    if kind not in OPTION_SETS:
+        raise ValueError(f"kind must be one of {tuple(OPTION_SETS)}, got {kind!r}")
+    b = built(problem, model, intervals, kind)
     ss, guess = steady_guess(problem, model)
     P = tr.parameters(problem, guess)
     args = dict(p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
-    if warm_start is not None and warm_start.warm and warm_start.warm["w"].size == tr.lbw.size:
+    if warm:
         args.update(x0=warm_start.warm["w"], lam_x0=warm_start.warm["lam_x"],
                     lam_g0=warm_start.warm["lam_g"])
         # keep the scales the warm point was solved in, so it is the same point
@@ -112,7 +154,7 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
         iterations = int(stats.get("iter_count", -1))
     except RuntimeError as exc:  # CasADi raises on some evaluation errors
         return _failed(problem, model, ss, b, "casadi_error", str(exc).splitlines()[0],
-                       time.perf_counter() - start)
+                       time.perf_counter() - start, kind)
     solve_time = time.perf_counter() - start
     success, message = IPOPT_STATUS.get(status, (False, status))
     w = np.asarray(sol["x"]).ravel()
@@ -123,6 +165,7 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     lifted = min_load <= WHEEL_LIFT_TOL * problem.vehicle.mass * G
     steer_bound = np.max(np.abs(traj["delta"])) >= problem.vehicle.max_steer * (1 - 1e-6)
     limited_by = "wheel_lift" if lifted else "steer_limit" if steer_bound else "grip"
+    raw = tr.unpack(w, P)
     return Result(
         problem=problem.name, model=model, success=bool(success), status=status,
         message=message, final_time=float(traj["t"][-1]),
@@ -132,21 +175,40 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
         max_lateral_acceleration=float(np.max(np.abs(traj["ay"]))), min_wheel_load=min_load,
         limited_by=limited_by, iterations=iterations,
         intervals=tr.structure.intervals, build_time=b.build_time, solve_time=solve_time,
-        trajectory=traj,
+        heading_change=problem.manoeuvre.heading_change, attempts=(kind,),
+        trajectory=traj, mesh={"t": raw["t_mesh"], "delta_rate": raw["U_mesh"]},
         warm={"w": w, "lam_x": np.asarray(sol["lam_x"]).ravel(),
               "lam_g": np.asarray(sol["lam_g"]).ravel(), "P": P})
 
 
-def _failed(problem, model, ss, b, status, message, solve_time) -> Result:
+def solve_robust(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
+                 warm_start: Result | None = None) -> Result:
+    """``solve`` with retries: warm (if a warm start is given), then cold, then the fallback
+    option set; the first success is returned, else the last failure. ``Result.attempts``
+    lists the option sets tried and ``iterations``/``solve_time`` add up all attempts."""
+    kinds = (("warm",) if warm_start is not None and warm_start.success else ()) \
+        + ("cold", "fallback")
+    tried, iterations, solve_time = [], 0, 0.0
+    for kind in kinds:
+        result = solve(problem, model, intervals, warm_start if kind == "warm" else None, kind)
+        tried.append(kind)
+        iterations += max(result.iterations, 0)
+        solve_time += result.solve_time
+        if result.success:
+            break
+    return replace(result, attempts=tuple(tried), iterations=iterations, solve_time=solve_time)
+
+
+def _failed(problem, model, ss, b, status, message, solve_time, kind) -> Result:
     nan = float("nan")
     return Result(problem.name, model, False, status, message, nan, nan, nan, ss.radius, ss.ay,
                   ss.limited_by, nan, nan, "unknown", -1, b.transcription.structure.intervals,
-                  b.build_time, solve_time)
+                  b.build_time, solve_time, problem.manoeuvre.heading_change, (kind,))
 
 
 def solve_models(problem: Problem, models=MODELS, intervals: int | None = None) -> dict:
-    """{model name: Result} for each requested model."""
-    return {m: solve(problem, m, intervals) for m in models}
+    """{model name: Result} for each requested model (cold, with the fallback retry)."""
+    return {m: solve_robust(problem, m, intervals) for m in models}
 
 
 @lru_cache(maxsize=None)

@@ -143,7 +143,9 @@ class Transcription:
         """Sampled trajectory: interval starts and collocation points in time order.
 
         Returns arrays t [s], X (n, 6), U (n,), Z (n,), and a flag per sample whether it is a
-        collocation point (where the algebraic a_y is a decision variable).
+        collocation point (where the algebraic a_y is a decision variable); also the mesh:
+        interval boundaries t_mesh (N+1,) [s] and the steer rate held on each interval
+        U_mesh (N,) [rad/s] (the control is piecewise constant).
         """
         s, idx = self.structure, self.index
         sx, su, sz = self._state_scale(P), self._ocp(P, "delta_rate_max"), self._ocp(P, "s_ay")
@@ -164,7 +166,9 @@ class Transcription:
                 Z.append(np.nan)
                 is_colloc.append(False)
         out = {"t": np.array(t), "X": np.array(X), "U": np.array(U), "Z": np.array(Z),
-               "is_colloc": np.array(is_colloc), "T": T}
+               "is_colloc": np.array(is_colloc), "T": T,
+               "t_mesh": np.arange(s.intervals + 1) * h,
+               "U_mesh": w[idx["U"][:, 0]] * su}
         if "W" in idx:
             out["W"] = float(w[idx["W"]][0]) * self._ocp(P, "s_W")
         return out
