@@ -29,6 +29,11 @@ def _parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="python -m uturn_ocp",
                      description="Tightest constant-speed U-turn: bicycle vs four-wheel model.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _add_solve(sub)
+    return parser
+
+
+def _add_solve(sub) -> None:
     s = sub.add_parser("solve", help="solve one problem for one or both models")
     s.add_argument("problem", nargs="?", help="problem YAML (default: the bundled NVF car)")
     s.add_argument("--model", choices=["bicycle", "four_wheel", "both"], default="both")
@@ -38,13 +43,13 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override a problem value, e.g. --set vehicle.mass=350 (repeatable)")
-    return parser
+    s.set_defaults(run=_solve)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return _solve(args)
+        return args.run(args)
     except ProblemError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
