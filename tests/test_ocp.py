@@ -1,12 +1,10 @@
 """The optimal U-turn: physics checks on solved problems, not stored numbers."""
 import math
 
-import casadi as ca
 import numpy as np
 import pytest
 
-from uturn_ocp import loader, solver as solve, vehicles
-from uturn_ocp.tyres import TyreModel
+from uturn_ocp import loader, solver as solve, verify, vehicles
 
 NVF = loader.load(None)
 BUNDLED = {p.stem: loader.load(p) for p in loader.bundled_problems()}
@@ -59,43 +57,15 @@ def test_solution_meets_boundary_conditions_and_limits(nvf_results, model):
     assert r.max_lateral_acceleration <= 1.02 * r.steady_state_lateral_acceleration
 
 
-def reintegrate(problem, result):
-    """Integrate the DAE with IDAS under the optimal piecewise-constant steer rate, from the
-    initial state only, and return the state at each interval end beside the collocated one."""
-    model = vehicles.build(result.model, TyreModel.of(problem.tyre))
-    n_p = model.f.size1_in(3)
-    x, z = ca.SX.sym("x", 6), ca.SX.sym("z", 1)
-    up = ca.SX.sym("up", 1 + n_p)
-    out = model.f(x=x, u=up[0], z=z, p=up[1:])
-    N, d = result.intervals, problem.transcription.degree
-    T = result.final_time
-    F = ca.integrator("F", "idas", {"x": x, "z": z, "p": up, "ode": out["xdot"],
-                                    "alg": out["alg"]}, 0, T / N,
-                      {"abstol": 1e-10, "reltol": 1e-10, "max_num_steps": 100000})
-    traj = result.trajectory
-    states = np.column_stack([traj[k] for k in vehicles.STATES])
-    p = model.param_values(problem)
-    xk, zk = states[0], 0.0
-    integrated, collocated = [], []
-    for k in range(N):
-        u = traj["delta_rate"][k * d + 1]
-        step = F(x0=xk, z0=zk, p=np.r_[u, p])
-        xk, zk = np.asarray(step["xf"]).ravel(), float(step["zf"])
-        integrated.append(xk)
-        collocated.append(states[(k + 1) * d])
-    return np.array(integrated), np.array(collocated)
-
-
 def deviation(problem, model):
-    """Largest position [m] and heading [rad] gap between re-integration and collocation."""
+    """Largest position [m] and heading [rad] gap between re-integration and collocation
+    (``verify.verify``: IDAS from the initial state under the optimal steer rate)."""
     result = solve.solve(problem, model)
     assert result.success
-    try:
-        integrated, collocated = reintegrate(problem, result)
-    except RuntimeError:  # IDAS gave up: the controls do not reproduce the path at all
-        return math.inf, math.inf
-    gap = integrated - collocated
-    return np.max(np.hypot(gap[:, 0], gap[:, 1])), np.max(np.abs(gap[:, 2]))
+    v = verify.verify(result, problem)
+    if v.status != "passed" and not math.isfinite(v.max_position_deviation):
+        return math.inf, math.inf  # IDAS gave up: the controls do not reproduce the path
+    return v.max_position_deviation, v.max_heading_deviation
 
 
 @pytest.mark.parametrize("model", ["bicycle", "four_wheel"])

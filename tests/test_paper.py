@@ -1,0 +1,95 @@
+"""The paper reproduced: its arithmetic, and the same fixed input on both models."""
+import importlib.util
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uturn_ocp import loader
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPT = ROOT / "scripts" / "reproduce_paper.py"
+NVF = loader.load(None)
+
+
+def _script():
+    spec = importlib.util.spec_from_file_location("reproduce_paper", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+paper = _script()
+
+
+def test_script_runs_headless_and_reproduces_the_weight_transfer(tmp_path):
+    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1")
+    env.pop("DISPLAY", None)
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path)], env=env,
+                          capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    for name in ("fixed_input.png", "optimal_turns.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    data = json.loads((tmp_path / "paper.json").read_text())
+    a = data["arithmetic"]
+    for ours, theirs in zip(a["paper"]["transfer_per_wheel"], (470.0, 717.0)):
+        assert ours == pytest.approx(theirs, rel=0.01)
+    for ours, theirs in zip(a["paper"]["transfer_per_axle"], (940.0, 1434.0)):
+        assert ours == pytest.approx(theirs, rel=0.01)
+    assert a["radius_at_1p2g"] == pytest.approx(8.495, rel=0.01)
+    assert a["static_load_per_wheel"] == pytest.approx([824.04, 1137.96], rel=1e-6)
+    # the paper's 17 m radii are ~0.6 g: far below either model's grip limit
+    assert all(0.55 < g < 0.65 for g in a["paper_fixed_input_ay_g"].values())
+    opt = data["optimal"]
+    assert opt["four_wheel"]["effective_radius"] > opt["bicycle"]["effective_radius"]
+
+
+def test_implied_ratio_is_the_inverse_of_the_transfer():
+    ay = 1.2 * 9.81
+    ratios = (paper.implied_h_over_t(470.0, 168.0, ay), paper.implied_h_over_t(717.0, 232.0, ay))
+    assert paper.transfer(400.0, 0.42, ay, ratios) == pytest.approx((470.0, 717.0), rel=1e-12)
+    # one ratio for both axles cannot give both of the paper's figures
+    assert abs(ratios[0] - ratios[1]) / ratios[1] > 0.05
+
+
+def test_grip_loss_is_the_quadratic_closed_form():
+    g = NVF.tyre.grip
+    k = -g.k_mu / g.fz_nom
+    def D(F):
+        return F * (g.mu_nom + g.k_mu * (F - g.fz_nom) / g.fz_nom)
+    assert paper.grip_loss(D, 1137.96, 717.0) == pytest.approx(2 * k * 717.0 ** 2, rel=1e-9)
+
+
+def test_same_input_near_the_limit_the_bicycle_turns_tighter():
+    """Steer held at 0.21 rad: the bicycle settles at 1.43 g inside its slip limit; the
+    four-wheel car, which has less axle grip, overruns the rear slip limit and slides, so its
+    course angle falls behind."""
+    sims = paper.fixed_input(NVF, 0.21)
+    bike, four = sims["bicycle"], sims["four_wheel"]
+    assert bike.success and four.success
+    slip = NVF.tyre.slip_limit
+    assert np.abs(bike.alpha).max() < slip
+    assert np.abs(four.alpha[:, 1]).max() > slip
+    assert bike.course_angle[-1] > four.course_angle[-1] + 0.1
+
+
+def test_same_small_input_the_models_agree():
+    """Far below the limit (0.09 rad, ~0.6 g, the paper's radii) the load transfer changes
+    the path by well under 1 %: grip loss is quadratic in the transfer."""
+    sims = paper.fixed_input(NVF, 0.09)
+    chi_b, chi_f = (sims[m].course_angle[-1] for m in ("bicycle", "four_wheel"))
+    assert chi_f == pytest.approx(chi_b, rel=0.01)
+
+
+def test_dugoff_linear_range_is_blind_to_load_transfer():
+    """Dugoff's linear range has C_alpha proportional to F_z, so an axle's force does not
+    depend on how its load is shared: both models give the same path to integrator accuracy."""
+    dugoff = loader.load(ROOT / "problems" / "nvf_dugoff_table.yaml")
+    sims = paper.fixed_input(dugoff, 0.05, duration=2.0)
+    b, f = sims["bicycle"], sims["four_wheel"]
+    assert np.abs(f.Fz[:, 1] - f.Fz[:, 0]).max() > 100  # the load does move ...
+    assert np.abs(b.x - f.x).max() < 1e-7             # ... and the path does not
