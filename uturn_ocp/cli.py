@@ -30,6 +30,7 @@ def _parser() -> argparse.ArgumentParser:
                      description="Tightest constant-speed U-turn: bicycle vs four-wheel model.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_solve(sub)
+    _add_convergence(sub)
     return parser
 
 
@@ -43,6 +44,10 @@ def _add_solve(sub) -> None:
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override a problem value, e.g. --set vehicle.mass=350 (repeatable)")
+    s.add_argument("--refine", action="store_true",
+                   help="adaptive mesh refinement (as transcription.refine: true)")
+    s.add_argument("--starts", type=int, default=1, metavar="K",
+                   help="solve from K initial guesses and keep the best (local-minima guard)")
     s.set_defaults(run=_solve)
 
 
@@ -70,7 +75,8 @@ def _solve(args) -> int:
     if args.out is not None:
         _prepare_out(args.out)
     models = MODELS if args.model == "both" else (args.model,)
-    results = solve_models(problem, models)
+    _check_starts(args.starts)
+    results = solve_models(problem, models, starts=args.starts, refine=args.refine or None)
     summary = report(problem.name, results)
     if args.out is not None:
         _write(args.out, summary, results, args.plot)
@@ -78,6 +84,7 @@ def _solve(args) -> int:
         print(json.dumps(summary, indent=2))
     else:
         print(table(problem.name, results, summary["radius_ratio"]))
+        print(extras_table(results), end="")
         if args.out is not None:
             print(f"\nwrote {args.out}/result.json and trajectory_<model>.csv"
                   + (" and plots" if args.plot else ""))
@@ -135,3 +142,90 @@ def table(name: str, results: dict, ratio: float | None) -> str:
     if ratio is not None:
         lines.append(f"\nfour-wheel / bicycle radius ratio: {ratio:.4f}")
     return "\n".join(lines)
+
+# --- multi-start, refinement and mesh convergence (issue 4) ------------------------------------
+
+def _check_starts(starts: int) -> None:
+    from .starts import MAX_STARTS
+    if not 1 <= starts <= MAX_STARTS:
+        raise ProblemError("--starts", starts, f"must be an integer in 1..{MAX_STARTS}",
+                           "command line")
+
+
+def extras_table(results: dict) -> str:
+    """Lines for the multi-start spread and the refinement history, when they were run
+    (empty otherwise)."""
+    lines = []
+    for name, r in results.items():
+        if r.starts is not None:
+            s = r.starts
+            lines.append(f"{name}: {s['successes']}/{s['count']} starts solved, best "
+                         f"'{s['best']}', {s['distinct_optima']} distinct optima")
+            if s["final_time"] is not None:
+                lines.append(f"  final time {s['final_time'][0]:.4f} .. {s['final_time'][1]:.4f}"
+                             f" s, R_eff {s['effective_radius'][0]:.4f} .. "
+                             f"{s['effective_radius'][1]:.4f} m")
+        if r.refinement is not None:
+            f = r.refinement
+            steps = " -> ".join(f"{st['intervals']}" for st in f["steps"])
+            last = f["steps"][-1]
+            error = "nan" if last["max_error"] is None else f"{last['max_error']:.2e}"
+            lines.append(f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
+                         f" (tol {f['tolerance']:.1e}): intervals {steps}, max defect {error}")
+    return "".join(f"{line}\n" for line in ([""] + lines if lines else []))
+
+
+def _add_convergence(sub) -> None:
+    s = sub.add_parser("convergence", help="mesh convergence study (N = 20 ... 320)",
+                       description="Solve at N = 20, 40, 80, 160, 320 (each from the previous "
+                       "solution), tabulate R_eff, T, iterations and solve time, and estimate "
+                       "the observed order and Richardson-extrapolated limits.")
+    s.add_argument("problem", nargs="?", help="problem YAML (default: the bundled NVF car)")
+    s.add_argument("--model", choices=["bicycle", "four_wheel", "both"], default="both")
+    s.add_argument("--intervals", default=None, metavar="N1,N2,...",
+                   help="interval counts, at least three with a constant ratio "
+                   "(default 20,40,80,160,320)")
+    s.add_argument("--out", type=Path, help="directory for convergence.json (and the plot)")
+    s.add_argument("--plot", action="store_true", help="write convergence.png into --out")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a problem value (repeatable)")
+    s.set_defaults(run=_convergence)
+
+
+def _convergence(args) -> int:
+    from . import convergence
+
+    if args.plot and args.out is None:
+        raise ProblemError("--plot", True, "needs --out DIR to write the figure into", "command line")
+    levels = convergence.LEVELS
+    if args.intervals is not None:
+        levels = convergence.check_levels(_int_list(args.intervals))
+    overrides = dict(loader.parse_assignment(text) for text in args.sets)
+    problem = loader.load(args.problem, overrides)
+    if args.out is not None:
+        _prepare_out(args.out)
+    models = MODELS if args.model == "both" else (args.model,)
+    studies = [convergence.study(problem, m, levels) for m in models]
+    summary = {"problem": problem.name, "studies": {s.model: s.as_dict() for s in studies}}
+    if args.out is not None:
+        (args.out / "convergence.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if args.plot:
+            convergence.plot(studies, args.out / "convergence.png")
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(convergence.table(studies))
+    failed = [(s.model, level) for s in studies for level in s.levels if not level.success]
+    for model, level in failed:
+        print(f"{model}: N={level.intervals}: solver did not converge: {level.status}",
+              file=sys.stderr)
+    return EXIT_SOLVER if failed else EXIT_OK
+
+
+def _int_list(text: str) -> list[int]:
+    try:
+        return [int(part) for part in text.split(",")]
+    except ValueError:
+        raise ProblemError("--intervals", text, "must be comma-separated integers, e.g. "
+                           "20,40,80", "command line") from None

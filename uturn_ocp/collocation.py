@@ -28,13 +28,33 @@ def coefficients(degree: int, scheme: str = "radau") -> Collocation:
     tau = np.append(0.0, ca.collocation_points(degree, scheme))
     n = degree + 1
     C, D, B = np.zeros((n, n)), np.zeros(n), np.zeros(n)
-    for j in range(n):
-        basis = np.poly1d([1.0])
-        for r in range(n):
-            if r != j:
-                basis *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
+    for j, basis in enumerate(_basis(tau)):
         D[j] = basis(1.0)
         derivative = np.polyder(basis)
         C[j, :] = derivative(tau)
         B[j] = np.polyint(basis)(1.0)
     return Collocation(scheme, degree, tau, C, D, B)
+
+
+def lagrange(nodes: np.ndarray, tau: np.ndarray, derivative: bool = False) -> np.ndarray:
+    """The Lagrange basis l_j of ``nodes`` (or dl_j/dtau) at the points ``tau``.
+
+    Returns (len(tau), len(nodes)): row i holds every l_j at tau[i], so
+    ``lagrange(c.tau, tau) @ X`` evaluates the interval polynomial through the node values X
+    (d + 1, n) of a :class:`Collocation` ``c``.
+    """
+    tau = np.atleast_1d(np.asarray(tau, dtype=float))
+    return np.column_stack([(np.polyder(basis) if derivative else basis)(tau)
+                            for basis in _basis(np.asarray(nodes, dtype=float))])
+
+
+def _basis(nodes: np.ndarray) -> list[np.poly1d]:
+    """The Lagrange polynomials l_j of ``nodes`` (l_j(nodes[r]) = 1 if j == r else 0)."""
+    out = []
+    for j in range(nodes.size):
+        basis = np.poly1d([1.0])
+        for r in range(nodes.size):
+            if r != j:
+                basis *= np.poly1d([1.0, -nodes[r]]) / (nodes[j] - nodes[r])
+        out.append(basis)
+    return out

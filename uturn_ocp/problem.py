@@ -173,6 +173,21 @@ class Transcription(_Frozen):
     scheme: Literal["radau", "legendre"] = "radau"
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     intervals: Annotated[int, Field(ge=2, le=5000)] = 60
+    refine: bool = Field(
+        default=False,
+        description="adaptive mesh refinement (mesh.refine): split the intervals whose "
+        "collocation defect exceeds refine_tol and re-solve",
+    )
+    refine_tol: Annotated[float, Field(gt=0, lt=1)] = Field(
+        default=1e-5,
+        description="largest allowed collocation defect of an interval between its "
+        "collocation points, as a fraction of the state scales [-] (dimensionless: the "
+        "state error per interval in units of R_ss, pi, beta_ss, V/R_ss, delta_max)",
+    )
+    refine_max_iter: Annotated[int, Field(ge=1, le=50)] = Field(
+        default=6, description="largest number of re-meshes (each one a solve) [-]"
+    )
+
 
 
 IpoptValue = Union[str, int, float]

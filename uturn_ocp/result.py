@@ -49,6 +49,8 @@ class Result:
     trajectory: dict = field(default_factory=dict, repr=False)
     mesh: dict = field(default_factory=dict, repr=False)  # t (N+1,) [s], delta_rate (N,) [rad/s]
     warm: dict = field(default_factory=dict, repr=False)  # primal/dual for warm starts
+    refinement: dict | None = None     # mesh.refine history (JSON-ready); None: uniform mesh
+    starts: dict | None = None         # starts.solve_starts spread (JSON-ready); None: one start
 
     def metrics(self) -> dict:
         """JSON-ready metrics (non-finite floats become None)."""
@@ -62,6 +64,9 @@ class Result:
             elif isinstance(value, tuple):
                 value = list(value)
             out[key] = value
+        for key in ("refinement", "starts"):  # only when that option was used
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
         return out
 
     @property

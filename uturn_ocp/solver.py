@@ -121,12 +121,16 @@ def _can_warm(warm_start: Result | None, tr: Transcription) -> bool:
 
 
 def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
-          warm_start: Result | None = None, kind: str | None = None) -> Result:
+          warm_start: Result | None = None, kind: str | None = None,
+          fractions: np.ndarray | None = None, initial=None) -> Result:
     """Tightest U-turn of ``model`` ('bicycle' or 'four_wheel') for ``problem``: one attempt.
 
     ``warm_start``: a solved Result of the same structure to start from (primal and dual);
     ``kind``: the IPOPT option set (``OPTION_SETS``), by default 'warm' with a usable warm
-    start and 'cold' without one.
+    start and 'cold' without one. ``fractions``: interval lengths as fractions of T (N values
+    summing to 1; None: uniform); a new mesh with the same N needs no rebuild.
+    ``initial``: ``initial(transcription, P) -> x0``, a primal start point used instead of the
+    default guess when there is no usable warm start (e.g. ``mesh.interpolator``).
     """
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
@@ -137,13 +141,15 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
         raise ValueError(f"kind must be one of {tuple(OPTION_SETS)}, got {kind!r}")
     b = built(problem, model, intervals, kind)
     ss, guess = steady_guess(problem, model)
-    P = tr.parameters(problem, guess)
+    P = tr.parameters(problem, guess, fractions)
     args = dict(p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
     if warm:
         args.update(x0=warm_start.warm["w"], lam_x0=warm_start.warm["lam_x"],
                     lam_g0=warm_start.warm["lam_g"])
         # keep the scales the warm point was solved in, so it is the same point
         P = args["p"] = tr.with_scales(P, warm_start.warm["P"])
+    elif initial is not None:
+        args["x0"] = np.clip(np.asarray(initial(tr, P), dtype=float).ravel(), tr.lbw, tr.ubw)
     else:
         args["x0"] = tr.initial_guess(problem, guess, P)
     start = time.perf_counter()
@@ -182,15 +188,19 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
 
 
 def solve_robust(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
-                 warm_start: Result | None = None) -> Result:
+                 warm_start: Result | None = None, fractions: np.ndarray | None = None,
+                 initial=None) -> Result:
     """``solve`` with retries: warm (if a warm start is given), then cold, then the fallback
     option set; the first success is returned, else the last failure. ``Result.attempts``
-    lists the option sets tried and ``iterations``/``solve_time`` add up all attempts."""
+    lists the option sets tried and ``iterations``/``solve_time`` add up all attempts.
+    ``fractions`` (the mesh) and ``initial`` (a start point, see ``solve``) apply to every
+    attempt without a warm start."""
     kinds = (("warm",) if warm_start is not None and warm_start.success else ()) \
         + ("cold", "fallback")
     tried, iterations, solve_time = [], 0, 0.0
     for kind in kinds:
-        result = solve(problem, model, intervals, warm_start if kind == "warm" else None, kind)
+        result = solve(problem, model, intervals, warm_start if kind == "warm" else None, kind,
+                       fractions, initial)
         tried.append(kind)
         iterations += max(result.iterations, 0)
         solve_time += result.solve_time
@@ -206,9 +216,23 @@ def _failed(problem, model, ss, b, status, message, solve_time, kind) -> Result:
                   b.build_time, solve_time, problem.manoeuvre.heading_change, (kind,))
 
 
-def solve_models(problem: Problem, models=MODELS, intervals: int | None = None) -> dict:
-    """{model name: Result} for each requested model (cold, with the fallback retry)."""
-    return {m: solve_robust(problem, m, intervals) for m in models}
+def solve_models(problem: Problem, models=MODELS, intervals: int | None = None,
+                 starts: int = 1, refine: bool | None = None) -> dict:
+    """{model name: Result} for each requested model (cold, with the fallback retry).
+
+    ``starts`` > 1: the best of that many initial guesses (``starts.solve_starts``);
+    ``refine`` (None: ``transcription.refine``): then adaptive mesh refinement from that
+    solution (``mesh.refine``).
+    """
+    from . import mesh, starts as multistart
+
+    refine = problem.transcription.refine if refine is None else refine
+    out = {}
+    for m in models:
+        result = multistart.solve_starts(problem, m, starts, intervals) if starts > 1 \
+            else solve_robust(problem, m, intervals)
+        out[m] = mesh.refine(problem, m, first=result) if refine and result.success else result
+    return out
 
 
 @lru_cache(maxsize=None)

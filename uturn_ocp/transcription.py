@@ -74,13 +74,47 @@ class Transcription:
     index: dict = field(repr=False)
 
     # --- numbers for one problem ------------------------------------------------------
-    def parameters(self, problem: Problem, guess: Guess) -> np.ndarray:
+    def parameters(self, problem: Problem, guess: Guess,
+                   fractions: np.ndarray | None = None) -> np.ndarray:
+        """The NLP parameter vector P = [p, OCP_PARAMS, mesh fractions].
+
+        ``fractions``: length of each interval as a fraction of T (N values > 0 summing to 1);
+        None is the uniform mesh.
+        """
         v, man = problem.vehicle, problem.manoeuvre
         T0 = self._nominal_time(problem, guess)
         scales = [guess.radius, guess.radius, math.pi, max(abs(guess.beta), 0.02),
                   man.speed / guess.radius, guess.ay, T0, 2 * guess.radius]
         return np.r_[self.model.param_values(problem), v.max_steer, v.max_steer_rate,
-                     man.heading_change, scales]
+                     man.heading_change, scales, self._checked_fractions(fractions)]
+
+    def _checked_fractions(self, fractions) -> np.ndarray:
+        N = self.structure.intervals
+        if fractions is None:
+            return np.full(N, 1.0 / N)
+        f = np.asarray(fractions, dtype=float).ravel()
+        if f.size != N or not np.all(np.isfinite(f)) or np.any(f <= 0) \
+                or abs(f.sum() - 1.0) > 1e-9:
+            raise ValueError(f"mesh fractions must be {N} positive numbers summing to 1, "
+                             f"got {f.size} summing to {f.sum():.12g}")
+        return f
+
+    def fractions(self, P: np.ndarray) -> np.ndarray:
+        """Interval lengths as fractions of T [-], (N,), out of P."""
+        return np.asarray(P[self._n_fixed():], dtype=float)
+
+    def _n_fixed(self) -> int:
+        """Entries of P before the mesh fractions: model parameters and OCP_PARAMS."""
+        return self.model.f.size1_in(3) + len(OCP_PARAMS)
+
+    def node_times(self, P: np.ndarray, T: float) -> tuple[np.ndarray, np.ndarray]:
+        """Interval boundaries t_mesh (N+1,) [s] and collocation times (N, d) [s] for final
+        time ``T`` [s] on the mesh of P."""
+        f = self.fractions(P)
+        t_mesh = T * np.r_[0.0, np.cumsum(f)]
+        t_mesh[-1] = T
+        t_colloc = t_mesh[:-1, None] + T * f[:, None] * self.colloc.tau[None, 1:]
+        return t_mesh, t_colloc
 
     @staticmethod
     def _nominal_time(problem: Problem, guess: Guess) -> float:
@@ -105,29 +139,40 @@ class Transcription:
             return np.array([R * np.sin(chi), R * (1 - np.cos(chi)), chi - w * guess.beta,
                              w * guess.beta, w * guess.r, w * guess.delta])
 
+        t_mesh = self.node_times(P, T)[0]
+        u = np.diff(profile(t_mesh)) * guess.delta / np.diff(t_mesh)
+        return self.guess_from(P, T, state, lambda t: profile(t) * guess.ay, u)
+
+    def guess_from(self, P: np.ndarray, T: float, state, ay, u: np.ndarray,
+                   W: float | None = None) -> np.ndarray:
+        """A scaled start point from physical functions of time on the mesh of P.
+
+        ``state(t)`` -> (6,) states, ``ay(t)`` -> lateral acceleration [m/s^2], ``u`` (N,) the
+        steer rate of each interval [rad/s], ``T`` the final time [s], ``W`` the road width [m]
+        (width objective; None: the nominal 2 R). Clipped to the bounds.
+        """
+        s, idx = self.structure, self.index
         w0 = np.zeros(self.nlp["x"].numel())
         sx, sz = self._state_scale(P), self._ocp(P, "s_ay")
-        idx = self.index
-        w0[idx["T"]] = 1.0
+        w0[idx["T"]] = T / self._ocp(P, "s_T")
         if "W" in idx:
-            w0[idx["W"]] = 1.0
-        h = T / s.intervals
+            w0[idx["W"]] = 1.0 if W is None else W / self._ocp(P, "s_W")
+        t_mesh, t_colloc = self.node_times(P, T)
         for k in range(s.intervals + 1):
-            w0[idx["X"][k]] = state(k * h) / sx
+            w0[idx["X"][k]] = state(t_mesh[k]) / sx
         for k in range(s.intervals):
             for j in range(s.degree):
-                t = (k + self.colloc.tau[j + 1]) * h
-                w0[idx["Xc"][k, j]] = state(t) / sx
-                w0[idx["Z"][k, j]] = profile(t) * guess.ay / sz
-            t0, t1 = k * h, (k + 1) * h
-            w0[idx["U"][k]] = (profile(t1) - profile(t0)) * guess.delta / h / problem.vehicle.max_steer_rate
+                w0[idx["Xc"][k, j]] = state(t_colloc[k, j]) / sx
+                w0[idx["Z"][k, j]] = ay(t_colloc[k, j]) / sz
+        w0[idx["U"][:, 0]] = np.asarray(u, dtype=float) / self._ocp(P, "delta_rate_max")
         return np.clip(w0, self.lbw, self.ubw)
 
     def with_scales(self, P: np.ndarray, scaled_in: np.ndarray) -> np.ndarray:
         """``P`` with the variable scales of ``scaled_in`` (for a warm start from it)."""
         out = np.array(P, dtype=float)
         first = self.model.f.size1_in(3) + OCP_PARAMS.index(SCALE_NAMES[0])
-        out[first:] = scaled_in[first:]
+        last = first + len(SCALE_NAMES)  # the mesh fractions after the scales stay P's own
+        out[first:last] = scaled_in[first:last]
         return out
 
     def _ocp(self, P, name: str) -> float:
@@ -139,6 +184,20 @@ class Transcription:
                                                     "delta_max")])
 
     # --- reading a solution -------------------------------------------------------------
+    def nodes(self, w: np.ndarray, P: np.ndarray) -> dict:
+        """The physical decision variables in their layout: X (N+1, 6) interval starts (and
+        end), Xc (N, d, 6) collocation states, U (N,) steer rate [rad/s], Z (N, d) a_y
+        [m/s^2], T [s] and W [m] (width objective)."""
+        idx = self.index
+        sx = self._state_scale(P)
+        out = {"X": w[idx["X"]] * sx, "Xc": w[idx["Xc"]] * sx,
+               "U": w[idx["U"][:, 0]] * self._ocp(P, "delta_rate_max"),
+               "Z": w[idx["Z"][..., 0]] * self._ocp(P, "s_ay"),
+               "T": float(w[idx["T"]][0]) * self._ocp(P, "s_T")}
+        if "W" in idx:
+            out["W"] = float(w[idx["W"]][0]) * self._ocp(P, "s_W")
+        return out
+
     def unpack(self, w: np.ndarray, P: np.ndarray) -> dict:
         """Sampled trajectory: interval starts and collocation points in time order.
 
@@ -150,24 +209,24 @@ class Transcription:
         s, idx = self.structure, self.index
         sx, su, sz = self._state_scale(P), self._ocp(P, "delta_rate_max"), self._ocp(P, "s_ay")
         T = float(w[idx["T"]][0]) * self._ocp(P, "s_T")
-        h = T / s.intervals
+        t_mesh, t_colloc = self.node_times(P, T)
         t, X, U, Z, is_colloc = [0.0], [w[idx["X"][0]] * sx], [w[idx["U"][0]][0] * su], [np.nan], [False]
         for k in range(s.intervals):
             for j in range(s.degree):
-                t.append((k + self.colloc.tau[j + 1]) * h)
+                t.append(t_colloc[k, j])
                 X.append(w[idx["Xc"][k, j]] * sx)
                 U.append(w[idx["U"][k]][0] * su)
                 Z.append(w[idx["Z"][k, j]][0] * sz)
                 is_colloc.append(True)
             if self.colloc.tau[-1] < 1.0:
-                t.append((k + 1) * h)
+                t.append(t_mesh[k + 1])
                 X.append(w[idx["X"][k + 1]] * sx)
                 U.append(w[idx["U"][min(k + 1, s.intervals - 1)]][0] * su)
                 Z.append(np.nan)
                 is_colloc.append(False)
         out = {"t": np.array(t), "X": np.array(X), "U": np.array(U), "Z": np.array(Z),
                "is_colloc": np.array(is_colloc), "T": T,
-               "t_mesh": np.arange(s.intervals + 1) * h,
+               "t_mesh": t_mesh,
                "U_mesh": w[idx["U"][:, 0]] * su}
         if "W" in idx:
             out["W"] = float(w[idx["W"]][0]) * self._ocp(P, "s_W")
@@ -179,10 +238,12 @@ def build(structure: Structure) -> Transcription:
     colloc = coefficients(structure.degree, structure.scheme)
     N, d = structure.intervals, structure.degree
     n_p = model.f.size1_in(3)
-    P = ca.SX.sym("P", n_p + len(OCP_PARAMS))
+    # P = [p, OCP_PARAMS, mesh fractions]: a re-mesh with the same N re-solves without a rebuild
+    P = ca.SX.sym("P", n_p + len(OCP_PARAMS) + N)
     p = P[:n_p]
     q = dict(zip(model.param_names, ca.vertsplit(p)))
-    o = dict(zip(OCP_PARAMS, ca.vertsplit(P[n_p:])))
+    o = dict(zip(OCP_PARAMS, ca.vertsplit(P[n_p:n_p + len(OCP_PARAMS)])))
+    fraction = P[n_p + len(OCP_PARAMS):]
     s_x = ca.vertcat(o["s_x"], o["s_y"], o["s_psi"], o["s_beta"], o["s_r"], o["delta_max"])
     s_u, s_z = o["delta_rate_max"], o["s_ay"]
 
@@ -208,7 +269,6 @@ def build(structure: Structure) -> Transcription:
     # T in (0.01, 5) times the steady-state half-circle time: a constant-speed turn gains
     # nothing from taking longer, and an unbounded T lets the width objective stretch the mesh
     lbw[index["T"]], ubw[index["T"]] = 1e-2, 5.0
-    h = T / N
 
     def X_of(i):
         return w[i.tolist()] * s_x
@@ -238,6 +298,7 @@ def build(structure: Structure) -> Transcription:
         X0 = X_of(index["X"][k])
         Xc = [X0] + [X_of(index["Xc"][k, j]) for j in range(d)]
         u = w[index["U"][k].tolist()] * s_u
+        h = T * fraction[k]
         for j in range(1, d + 1):
             z = w[index["Z"][k, j - 1].tolist()] * s_z
             out = model.f(x=Xc[j], u=u, z=z, p=p)
@@ -261,7 +322,8 @@ def build(structure: Structure) -> Transcription:
     # bang-bang optima that the time objective alone leaves to chance. The width objective
     # also weighs time (WIDTH_TIME_WEIGHT): W alone is flat in T (straight running costs no
     # width), and a stretched T coarsens the uniform mesh until the path cheats between nodes
-    effort = sum(ca.sumsqr(w[index["U"][k].tolist()]) for k in range(N)) / N
+    # weighted by interval length: the mean of (u/u_max)^2 over time, on any mesh
+    effort = sum(fraction[k] * ca.sumsqr(w[index["U"][k].tolist()]) for k in range(N))
     objective = (T_scaled if W is None else W + WIDTH_TIME_WEIGHT * T_scaled) + RHO * effort
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(structure, model, colloc, nlp, lbw, ubw,
