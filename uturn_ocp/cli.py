@@ -14,6 +14,7 @@ from . import loader
 from .problem import ProblemError
 from .result import report
 from .solver import MODELS, solve_models
+from .verify import HEADING_TOL, POSITION_TOL, verify_all
 
 EXIT_OK, EXIT_SOLVER, EXIT_INPUT = 0, 1, 2
 
@@ -48,6 +49,12 @@ def _add_solve(sub) -> None:
                    help="adaptive mesh refinement (as transcription.refine: true)")
     s.add_argument("--starts", type=int, default=1, metavar="K",
                    help="solve from K initial guesses and keep the best (local-minima guard)")
+    s.add_argument("--verify", action="store_true",
+                   help="re-integrate each solution with IDAS and check it (exit 1 if it fails)")
+    s.add_argument("--verify-tol", type=float, default=POSITION_TOL, metavar="METRES",
+                   help=f"largest allowed position deviation [m] (default {POSITION_TOL})")
+    s.add_argument("--verify-heading-tol", type=float, default=HEADING_TOL, metavar="RAD",
+                   help=f"largest allowed heading deviation [rad] (default {HEADING_TOL})")
     s.set_defaults(run=_solve)
 
 
@@ -68,6 +75,10 @@ def _solve(args) -> int:
         raise ProblemError("--plot", True, "needs --out DIR to write the figures into", "command line")
     if args.intervals is not None and args.intervals < 2:
         raise ProblemError("-N", args.intervals, "must be an integer >= 2", "command line")
+    for flag, value in (("--verify-tol", args.verify_tol),
+                        ("--verify-heading-tol", args.verify_heading_tol)):
+        if not (value > 0 and value < float("inf")):
+            raise ProblemError(flag, value, "must be a finite number > 0", "command line")
     overrides = dict(loader.parse_assignment(text) for text in args.sets)
     if args.intervals is not None:
         overrides["transcription.intervals"] = args.intervals
@@ -77,13 +88,15 @@ def _solve(args) -> int:
     models = MODELS if args.model == "both" else (args.model,)
     _check_starts(args.starts)
     results = solve_models(problem, models, starts=args.starts, refine=args.refine or None)
-    summary = report(problem.name, results)
+    checks = verify_all(results, problem, position_tol=args.verify_tol,
+                        heading_tol=args.verify_heading_tol) if args.verify else {}
+    summary = report(problem.name, results, checks)
     if args.out is not None:
         _write(args.out, summary, results, args.plot)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
-        print(table(problem.name, results, summary["radius_ratio"]))
+        print(table(problem.name, results, summary["radius_ratio"], checks))
         print(extras_table(results), end="")
         if args.out is not None:
             print(f"\nwrote {args.out}/result.json and trajectory_<model>.csv"
@@ -91,7 +104,10 @@ def _solve(args) -> int:
     failed = [r for r in results.values() if not r.success]
     for r in failed:
         print(f"{r.model}: solver did not converge: {r.status} ({r.message})", file=sys.stderr)
-    return EXIT_SOLVER if failed else EXIT_OK
+    unverified = [v for v in checks.values() if not v.passed]
+    for v in unverified:
+        print(f"{v.model}: verification {v.status}: {v.reason}", file=sys.stderr)
+    return EXIT_SOLVER if failed or unverified else EXIT_OK
 
 
 def _prepare_out(out: Path) -> None:
@@ -130,15 +146,31 @@ ROWS = (
 )
 
 
-def table(name: str, results: dict, ratio: float | None) -> str:
-    """Models side by side, one metric a row, then the four-wheel/bicycle radius ratio."""
+VERIFY_ROWS = (
+    ("verification", "", lambda v: v.status),
+    ("re-int. max position dev.", "m", lambda v: f"{v.max_position_deviation:.3e}"),
+    ("re-int. max heading dev.", "rad", lambda v: f"{v.max_heading_deviation:.3e}"),
+    ("re-int. final course err.", "rad", lambda v: f"{v.final_course_angle_error:.3e}"),
+    ("slip excess between nodes", "rad", lambda v: f"{v.slip_violation:.2e}"),
+    ("load excess between nodes", "N", lambda v: f"{v.wheel_load_violation:.2e}"),
+)
+"""Rows added by ``solve --verify`` (``verify.Verification``; nan: not measured)."""
+
+
+def table(name: str, results: dict, ratio: float | None, verifications: dict | None = None) -> str:
+    """Models side by side, one metric a row (then the verification rows, if any), then the
+    four-wheel/bicycle radius ratio."""
     names = list(results)
-    label_w = max(len(f"{label} [{unit}]") for label, unit, _ in ROWS)
+    label_w = max(len(f"{label} [{unit}]") for label, unit, _ in ROWS + VERIFY_ROWS)
     col_w = max(14, *(len(n) for n in names))
     lines = [f"problem: {name}", f"{'':<{label_w}}" + "".join(f"  {n:>{col_w}}" for n in names)]
     for label, unit, cell in ROWS:
         text = f"{label} [{unit}]" if unit else label
         lines.append(f"{text:<{label_w}}" + "".join(f"  {cell(results[n]):>{col_w}}" for n in names))
+    for label, unit, cell in VERIFY_ROWS if verifications else ():
+        text = f"{label} [{unit}]" if unit else label
+        lines.append(f"{text:<{label_w}}" + "".join(
+            f"  {cell(verifications[n]) if n in verifications else '-':>{col_w}}" for n in names))
     if ratio is not None:
         lines.append(f"\nfour-wheel / bicycle radius ratio: {ratio:.4f}")
     return "\n".join(lines)

@@ -100,8 +100,13 @@ def radius_ratio(results: dict) -> float | None:
     return f.effective_radius / b.effective_radius
 
 
-def report(problem_name: str, results: dict) -> dict:
-    """The one JSON object the CLI prints and writes."""
-    return {"problem": problem_name,
-            "results": {name: r.metrics() for name, r in results.items()},
-            "radius_ratio": radius_ratio(results)}
+def report(problem_name: str, results: dict, verifications: dict | None = None) -> dict:
+    """The one JSON object the CLI prints and writes.
+
+    ``verifications``: {model: verify.Verification}; each one is added to its model's
+    metrics as ``"verification"`` (``Verification.as_dict()``).
+    """
+    out = {name: r.metrics() for name, r in results.items()}
+    for name, v in (verifications or {}).items():
+        out[name]["verification"] = v.as_dict()
+    return {"problem": problem_name, "results": out, "radius_ratio": radius_ratio(results)}
