@@ -11,9 +11,9 @@ import sys
 from pathlib import Path
 
 from . import loader
-from .problem import ProblemError
+from .problem import NO_VALUE, ProblemError
 from .result import report
-from .solver import MODELS, solve_models
+from .solver import MODELS, solve_models, watch_interrupt
 from .verify import HEADING_TOL, POSITION_TOL, verify_all
 
 EXIT_OK, EXIT_SOLVER, EXIT_INPUT = 0, 1, 2
@@ -31,6 +31,7 @@ def _parser() -> argparse.ArgumentParser:
                      description="Tightest constant-speed U-turn: bicycle vs four-wheel model.")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     _add_solve(sub)
+    _add_sweep(sub)
     _add_convergence(sub)
     return parser
 
@@ -61,7 +62,11 @@ def _add_solve(sub) -> None:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        return args.run(args)
+        with watch_interrupt() as interrupted:
+            code = args.run(args)
+        if interrupted():  # Ctrl-C that CasADi turned into a failure status
+            raise KeyboardInterrupt
+        return code
     except ProblemError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INPUT
@@ -108,6 +113,69 @@ def _solve(args) -> int:
     for v in unverified:
         print(f"{v.model}: verification {v.status}: {v.reason}", file=sys.stderr)
     return EXIT_SOLVER if failed or unverified else EXIT_OK
+
+
+def _add_sweep(sub) -> None:
+    s = sub.add_parser("sweep", help="solve a grid of designs (warm-started, parallel, resumable)",
+                       description="Sweep problem values: each --param/--values is one axis, "
+                       "several make a full grid. Writes DIR/sweep.csv (a row per point and "
+                       "model, appended as it finishes) and DIR/sweep.json.")
+    s.add_argument("problem", nargs="?", help="problem YAML (default: the bundled NVF car)")
+    s.add_argument("--param", dest="ranges", action="append", default=[],
+                   metavar="KEY=START:STOP:COUNT",
+                   help="sweep KEY over COUNT evenly spaced values, e.g. vehicle.mass=300:500:21")
+    s.add_argument("--values", dest="lists", action="append", default=[],
+                   metavar="KEY=V1,V2,...", help="sweep KEY over the listed values")
+    s.add_argument("--model", choices=["bicycle", "four_wheel", "both"], default="both")
+    s.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a base-problem value for the whole sweep (repeatable)")
+    s.add_argument("-N", "--intervals", type=int, help="collocation intervals (overrides YAML)")
+    s.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="Dask scheduler tcp://HOST:PORT, or local:N for a LocalCluster of N "
+                   "workers (needs the [distributed] extra); replaces --workers")
+    s.add_argument("--out", type=Path, default=Path("sweep_out"),
+                   help="output directory (default ./sweep_out)")
+    s.add_argument("--resume", action="store_true",
+                   help="skip the points already in DIR/sweep.csv and continue the sweep")
+    s.add_argument("--plot", action="store_true", help="write the sweep figures into --out")
+    s.set_defaults(run=_sweep)
+
+
+def _sweep(args) -> int:
+    from . import sweep  # the sweep machinery (and tqdm) only for this command
+
+    if not args.ranges and not args.lists:
+        raise ProblemError("--param", NO_VALUE, "give at least one --param KEY=START:STOP:COUNT "
+                           "or --values KEY=V1,V2", "command line")
+    if args.workers < 1:
+        raise ProblemError("--workers", args.workers, "must be an integer >= 1", "command line")
+    if args.intervals is not None and args.intervals < 2:
+        raise ProblemError("-N", args.intervals, "must be an integer >= 2", "command line")
+    axes = [sweep.parse_range(t) for t in args.ranges] + [sweep.parse_values(t) for t in args.lists]
+    overrides = dict(loader.parse_assignment(text) for text in args.sets)
+    if args.intervals is not None:
+        overrides["transcription.intervals"] = args.intervals
+    source = str(args.problem or loader.default_path())
+    base = loader.load(args.problem, overrides)
+    models = MODELS if args.model == "both" else (args.model,)
+    outcome = sweep.run(base, axes, models, args.out, args.workers, args.scheduler,
+                        args.resume, source=source)
+    n_done, n_failed = len(outcome.rows), len(outcome.failed)
+    print(f"{n_done} solves recorded in {args.out / sweep.CSV_NAME} "
+          f"({n_failed} failed, {outcome.wall_time:.1f} s)")
+    for row in outcome.failed:
+        at = ", ".join(f"{k}={row[k]}" for k in outcome.keys)
+        print(f"failed: {row['model']} at {at}: {row['status']}", file=sys.stderr)
+    if args.plot and outcome.rows:
+        from . import sweep_plots
+        for path in sweep_plots.write_all(outcome, args.out):
+            print(f"wrote {path}")
+    if outcome.interrupted:
+        print(f"interrupted: the finished points are in {args.out / sweep.CSV_NAME}; "
+              "run again with --resume to continue", file=sys.stderr)
+        return 130
+    return EXIT_SOLVER if n_failed else EXIT_OK
 
 
 def _prepare_out(out: Path) -> None:
@@ -174,6 +242,7 @@ def table(name: str, results: dict, ratio: float | None, verifications: dict | N
     if ratio is not None:
         lines.append(f"\nfour-wheel / bicycle radius ratio: {ratio:.4f}")
     return "\n".join(lines)
+
 
 # --- multi-start, refinement and mesh convergence (issue 4) ------------------------------------
 

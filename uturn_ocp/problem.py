@@ -189,13 +189,16 @@ class Transcription(_Frozen):
     )
 
 
-
 IpoptValue = Union[str, int, float]
 
 
 class Solver(_Frozen):
     max_iter: Annotated[int, Field(ge=1)] = 3000
-    tol: Positive = 1e-8
+    tol: Positive = Field(
+        default=1e-10,
+        description="IPOPT tol [-]; R_eff is a flat direction of the time objective: it is "
+        "good to about 1e-6 relative at tol 1e-8 and to about 1e-8 at 1e-10",
+    )
     print_level: Annotated[int, Field(ge=0, le=12)] = 0
     ipopt: dict[str, IpoptValue] = Field(default_factory=dict, description="extra IPOPT options")
 

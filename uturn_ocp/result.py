@@ -52,6 +52,20 @@ class Result:
     refinement: dict | None = None     # mesh.refine history (JSON-ready); None: uniform mesh
     starts: dict | None = None         # starts.solve_starts spread (JSON-ready); None: one start
 
+    @classmethod
+    def failure(cls, problem: str, model: str, status: str, message: str,
+                heading_change: float, **known) -> "Result":
+        """A Result with no solution: every solution metric nan (``known`` fills the rest)."""
+        nan = float("nan")
+        values = dict(final_time=nan, effective_radius=nan, width=nan, steady_state_radius=nan,
+                      steady_state_lateral_acceleration=nan, steady_state_limited_by="unknown",
+                      max_lateral_acceleration=nan, min_wheel_load=nan, limited_by="unknown",
+                      iterations=-1, intervals=0, build_time=nan, solve_time=nan,
+                      attempts=())
+        values.update(known)
+        return cls(problem=problem, model=model, success=False, status=status, message=message,
+                   heading_change=heading_change, **values)
+
     def metrics(self) -> dict:
         """JSON-ready metrics (non-finite floats become None)."""
         out = {}

@@ -6,7 +6,10 @@ not an exception (bad input is rejected earlier, by the loader).
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from functools import lru_cache
 
@@ -27,7 +30,6 @@ IPOPT_STATUS = {
     "Infeasible_Problem_Detected": (False, "the turn is infeasible (constraints contradict)"),
     "Search_Direction_Becomes_Too_Small": (False, "search direction became too small"),
     "Diverging_Iterates": (False, "iterates diverged"),
-    "User_Requested_Stop": (False, "stopped by request"),
     "Feasible_Point_Found": (False, "feasible point found, not optimal"),
     "Maximum_Iterations_Exceeded": (False, "iteration limit reached (solver.max_iter)"),
     "Restoration_Failed": (False, "feasibility restoration failed"),
@@ -61,8 +63,8 @@ OPTION_SETS = {
     # from a converged neighbour: start the barrier small and keep the point (and its
     # multipliers) where it is instead of pushing it into the interior
     "warm": {"warm_start_init_point": "yes", "mu_init": 1e-5, "mu_strategy": "adaptive",
-             "warm_start_bound_push": 1e-8, "warm_start_mult_bound_push": 1e-8,
-             "warm_start_slack_bound_push": 1e-8},
+             "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
+             "warm_start_slack_bound_push": 1e-6},
     # the last resort for a point that failed cold: a different barrier strategy and more room
     "fallback": {"mu_strategy": "adaptive", "bound_push": 1e-2, "bound_frac": 1e-2},
 }
@@ -120,6 +122,42 @@ def _can_warm(warm_start: Result | None, tr: Transcription) -> bool:
             and warm_start.warm["w"].size == tr.lbw.size)
 
 
+_INTERRUPTS: list = []
+
+
+def _on_sigint(signum, frame):
+    _INTERRUPTS.append(signum)
+    raise KeyboardInterrupt
+
+
+@contextmanager
+def watch_interrupt():
+    """Yields ``interrupted()``: whether Ctrl-C came during the block (or an enclosing one).
+
+    CasADi catches a KeyboardInterrupt raised inside IPOPT (or a rootfinder) and returns a
+    failure status instead, which would read as a failed solve, be retried and be recorded.
+    Callers check ``interrupted()`` after the call and raise KeyboardInterrupt themselves.
+    Works in the main thread with Python's default handler; elsewhere (pool workers ignore
+    SIGINT; Dask runs tasks in threads) it always reports False.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    handler = signal.getsignal(signal.SIGINT)
+    if handler is _on_sigint:  # nested in another watch: share its record
+        yield lambda: bool(_INTERRUPTS)
+        return
+    if handler is not signal.default_int_handler:
+        yield lambda: False
+        return
+    _INTERRUPTS.clear()
+    signal.signal(signal.SIGINT, _on_sigint)
+    try:
+        yield lambda: bool(_INTERRUPTS)
+    finally:
+        signal.signal(signal.SIGINT, handler)
+
+
 def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
           warm_start: Result | None = None, kind: str | None = None,
           fractions: np.ndarray | None = None, initial=None) -> Result:
@@ -153,14 +191,18 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     else:
         args["x0"] = tr.initial_guess(problem, guess, P)
     start = time.perf_counter()
-    try:
-        sol = b.solver(**args)
-        stats = b.solver.stats()
-        status = stats.get("return_status", "unknown")
-        iterations = int(stats.get("iter_count", -1))
-    except RuntimeError as exc:  # CasADi raises on some evaluation errors
-        return _failed(problem, model, ss, b, "casadi_error", str(exc).splitlines()[0],
-                       time.perf_counter() - start, kind)
+    with watch_interrupt() as interrupted:
+        try:
+            sol = b.solver(**args)
+            stats = b.solver.stats()
+            status = stats.get("return_status", "unknown")
+            iterations = int(stats.get("iter_count", -1))
+        except RuntimeError as exc:  # CasADi raises on some evaluation errors
+            status, message = "casadi_error", str(exc).splitlines()[0]
+    if interrupted():
+        raise KeyboardInterrupt
+    if status == "casadi_error":
+        return _failed(problem, model, ss, b, status, message, time.perf_counter() - start, kind)
     solve_time = time.perf_counter() - start
     success, message = IPOPT_STATUS.get(status, (False, status))
     w = np.asarray(sol["x"]).ravel()
@@ -210,10 +252,11 @@ def solve_robust(problem: Problem, model: str = "four_wheel", intervals: int | N
 
 
 def _failed(problem, model, ss, b, status, message, solve_time, kind) -> Result:
-    nan = float("nan")
-    return Result(problem.name, model, False, status, message, nan, nan, nan, ss.radius, ss.ay,
-                  ss.limited_by, nan, nan, "unknown", -1, b.transcription.structure.intervals,
-                  b.build_time, solve_time, problem.manoeuvre.heading_change, (kind,))
+    return Result.failure(problem.name, model, status, message, problem.manoeuvre.heading_change,
+                          steady_state_radius=ss.radius, steady_state_lateral_acceleration=ss.ay,
+                          steady_state_limited_by=ss.limited_by,
+                          intervals=b.transcription.structure.intervals,
+                          build_time=b.build_time, solve_time=solve_time, attempts=(kind,))
 
 
 def solve_models(problem: Problem, models=MODELS, intervals: int | None = None,

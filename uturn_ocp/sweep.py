@@ -24,8 +24,11 @@ import itertools
 import json
 import math
 import os
+import signal
 import sys
+import threading
 import time
+from contextlib import contextmanager
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -39,7 +42,8 @@ from .result import Result
 
 CSV_NAME, JSON_NAME, WARM_DIR = "sweep.csv", "sweep.json", "warm"
 RESULT_COLUMNS = ("model", "success", "status", "effective_radius", "width", "final_time",
-                  "steady_state_radius", "max_lateral_acceleration", "min_wheel_load",
+                  "steady_state_radius", "steady_state_limited_by", "max_lateral_acceleration",
+                  "min_wheel_load",
                   "limited_by", "iterations", "attempts", "solve_time")
 """CSV columns after the point index and the swept values [SI: m, s, m/s^2, N]."""
 TIMING_COLUMNS = ("solve_time",)
@@ -165,10 +169,13 @@ class InProcess:
 
     def submit(self, lane: int, fn: Callable, *args) -> Future:
         future: Future = Future()
-        try:
-            future.set_result(fn(*args))
-        except Exception as exc:  # noqa: BLE001 - handed to the caller via the future
-            future.set_exception(exc)
+        with solver.watch_interrupt() as interrupted:
+            try:
+                future.set_result(fn(*args))
+            except Exception as exc:  # noqa: BLE001 - handed to the caller via the future
+                future.set_exception(exc)
+        if interrupted():  # Ctrl-C that CasADi swallowed: the point is not finished
+            raise KeyboardInterrupt
         return future
 
     @staticmethod
@@ -490,13 +497,14 @@ def _walk(grid, keys, models, intervals, chain_ranges, done, pool, csv_file, res
                 m, c, i = pending.pop(future)
                 r = _outcome(future, grid[i].problem, m)
                 row = row_of(grid[i], keys, r)
-                result.rows.append(row)
-                if csv_file is not None:
-                    csv_file.append(row)
-                if r.success:
-                    warm[m, c] = r
-                    if out is not None:
-                        _save_warm(out / WARM_DIR, m, c, i, r)
+                with _ctrl_c_deferred():  # the row and the chain state land together
+                    result.rows.append(row)
+                    if csv_file is not None:
+                        csv_file.append(row)
+                    if r.success:
+                        warm[m, c] = r
+                        if out is not None:
+                            _save_warm(out / WARM_DIR, m, c, i, r)
                 bar.set_postfix_str(f"{m} point {i}: {r.status}", refresh=False)
                 bar.update(1)
                 send(m, c)
@@ -504,6 +512,22 @@ def _walk(grid, keys, models, intervals, chain_ranges, done, pool, csv_file, res
         for future in pending:
             future.cancel()
         bar.close()
+
+
+@contextmanager
+def _ctrl_c_deferred():
+    """Ctrl-C inside the block is held until its end (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    seen = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: seen.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if seen:
+        raise KeyboardInterrupt
 
 
 def _outcome(future, problem: Problem, model: str) -> Result:
