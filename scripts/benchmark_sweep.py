@@ -35,14 +35,15 @@ def forget_builds() -> None:
 
 
 def cold(problem) -> tuple[float, int, dict]:
-    start, iterations, radii = time.perf_counter(), 0, {}
+    start, iterations, found = time.perf_counter(), 0, {}
     for point in sweep.points(problem, [AXIS]):
         for model in uo.MODELS:
             forget_builds()
             r = uo.solve(point.problem, model)
             iterations += max(r.iterations, 0)
-            radii[model, point.index] = r.effective_radius if r.success else np.nan
-    return time.perf_counter() - start, iterations, radii
+            found[model, point.index] = (r.effective_radius, r.final_time) if r.success \
+                else (np.nan, np.nan)
+    return time.perf_counter() - start, iterations, found
 
 
 def warm(problem, workers: int) -> tuple[float, int, dict]:
@@ -50,9 +51,9 @@ def warm(problem, workers: int) -> tuple[float, int, dict]:
     start = time.perf_counter()
     result = uo.run_sweep(problem, [AXIS], workers=workers, progress=False)
     wall = time.perf_counter() - start
-    radii = {(r["model"], r["point"]): r["effective_radius"] if r["success"] else np.nan
-             for r in result.rows}
-    return wall, sum(max(r["iterations"], 0) for r in result.rows), radii
+    found = {(r["model"], r["point"]): (r["effective_radius"], r["final_time"]) if r["success"]
+             else (np.nan, np.nan) for r in result.rows}
+    return wall, sum(max(r["iterations"], 0) for r in result.rows), found
 
 
 def main() -> None:
@@ -66,9 +67,14 @@ def main() -> None:
         print(f"{name:<9}{wall:>9.2f}{wall / 42:>9.3f}{iterations:>8}{base / wall:>11.2f}")
     reference = runs["cold"][2]
     for name in ("warm x1", "warm x2"):
-        diff = [abs(runs[name][2][k] / reference[k] - 1) for k in reference]
-        print(f"  {name}: largest relative R_eff difference from cold {max(diff):.2e} "
-              "(continuation may settle on another local optimum, docs/sweeps.md)")
+        got = runs[name][2]
+        dR = [abs(got[k][0] / reference[k][0] - 1) for k in reference]
+        dT = {k: got[k][1] / reference[k][1] - 1 for k in reference}
+        other = [k for k, d in dT.items() if abs(d) > 1e-6]
+        faster = sum(dT[k] < 0 for k in other)
+        print(f"  {name}: largest relative difference from cold: R_eff {max(dR):.2e}, "
+              f"T {max(abs(d) for d in dT.values()):.2e}; {len(other)} solves on another "
+              f"local optimum ({faster} of them faster than cold's), docs/sweeps.md")
     x1, x2 = runs["warm x1"][0], runs["warm x2"][0]
     print(f"warm x1 vs cold: {base / x1:.1f}x (target >= 5x: {'met' if base / x1 >= 5 else 'NOT met'})")
     print(f"warm x2: {x2:.2f} s (target <= 5 s: {'met' if x2 <= 5 else 'NOT met'}); "

@@ -129,13 +129,14 @@ def test_one_build_serves_every_parameter_set():
     assert heavy_r.success and heavy_r.effective_radius > light.effective_radius
 
 
-def test_warm_start_from_a_neighbour_reaches_the_same_optimum(nvf_results):
-    """R_eff is a flat direction of the time objective: at the default tol (1e-8) it is only
-    good to a few 1e-6, so both solves here run at tol 1e-10."""
-    neighbour = loader.override(NVF, {"vehicle.mass": 405.0, "solver.tol": 1e-10})
+def test_warm_start_from_a_neighbour_reaches_the_same_optimum():
+    """At 340-345 kg the four-wheel turn has one optimum (at 400-405 kg a warm start can
+    settle on a better, distinct one: docs/sweeps.md), so warm and cold must agree."""
+    start = solve.solve(loader.override(NVF, {"vehicle.mass": 340.0}), "four_wheel")
+    neighbour = loader.override(NVF, {"vehicle.mass": 345.0})
     cold = solve.solve(neighbour, "four_wheel")
-    warm = solve.solve(neighbour, "four_wheel", warm_start=nvf_results["four_wheel"])
-    assert cold.success and warm.success
+    warm = solve.solve(neighbour, "four_wheel", warm_start=start)
+    assert start.success and cold.success and warm.success
     assert warm.attempts == ("warm",) and warm.iterations < cold.iterations
     assert warm.final_time == pytest.approx(cold.final_time, rel=1e-6)
     assert warm.effective_radius == pytest.approx(cold.effective_radius, rel=1e-6)

@@ -58,14 +58,19 @@ class Built:
     build_time: float
 
 
+UNSCALED_MUMPS = {"mumps_scaling": 0, "mumps_permuting_scaling": 0}
+"""MUMPS without its own row/column scaling: the NLP is scaled already, and MUMPS' scaling
+costs more than the factorization (measured: 20 % of a cold solve, 60 % of a warm one)."""
+
 OPTION_SETS = {
-    "cold": {},
+    "cold": dict(UNSCALED_MUMPS),
     # from a converged neighbour: start the barrier small and keep the point (and its
     # multipliers) where it is instead of pushing it into the interior
-    "warm": {"warm_start_init_point": "yes", "mu_init": 1e-5, "mu_strategy": "adaptive",
-             "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
-             "warm_start_slack_bound_push": 1e-6},
-    # the last resort for a point that failed cold: a different barrier strategy and more room
+    "warm": {**UNSCALED_MUMPS, "warm_start_init_point": "yes", "mu_init": 1e-5,
+             "mu_strategy": "adaptive", "warm_start_bound_push": 1e-6,
+             "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6},
+    # the last resort for a point that failed cold: another barrier strategy, more room from
+    # the bounds, and MUMPS with its default scaling (different linear algebra)
     "fallback": {"mu_strategy": "adaptive", "bound_push": 1e-2, "bound_frac": 1e-2},
 }
 """IPOPT options added to the problem's own ``solver`` settings, per kind of attempt."""
