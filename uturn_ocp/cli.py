@@ -78,19 +78,14 @@ def main(argv: list[str] | None = None) -> int:
 def _solve(args) -> int:
     if args.plot and args.out is None:
         raise ProblemError("--plot", True, "needs --out DIR to write the figures into", "command line")
-    if args.intervals is not None and args.intervals < 2:
-        raise ProblemError("-N", args.intervals, "must be an integer >= 2", "command line")
     for flag, value in (("--verify-tol", args.verify_tol),
                         ("--verify-heading-tol", args.verify_heading_tol)):
         if not (value > 0 and value < float("inf")):
             raise ProblemError(flag, value, "must be a finite number > 0", "command line")
-    overrides = dict(loader.parse_assignment(text) for text in args.sets)
-    if args.intervals is not None:
-        overrides["transcription.intervals"] = args.intervals
-    problem = loader.load(args.problem, overrides)
+    problem = _load(args, args.intervals)
     if args.out is not None:
         _prepare_out(args.out)
-    models = MODELS if args.model == "both" else (args.model,)
+    models = _models(args)
     _check_starts(args.starts)
     results = solve_models(problem, models, starts=args.starts, refine=args.refine or None)
     checks = verify_all(results, problem, position_tol=args.verify_tol,
@@ -150,17 +145,10 @@ def _sweep(args) -> int:
                            "or --values KEY=V1,V2", "command line")
     if args.workers < 1:
         raise ProblemError("--workers", args.workers, "must be an integer >= 1", "command line")
-    if args.intervals is not None and args.intervals < 2:
-        raise ProblemError("-N", args.intervals, "must be an integer >= 2", "command line")
     axes = [sweep.parse_range(t) for t in args.ranges] + [sweep.parse_values(t) for t in args.lists]
-    overrides = dict(loader.parse_assignment(text) for text in args.sets)
-    if args.intervals is not None:
-        overrides["transcription.intervals"] = args.intervals
-    source = str(args.problem or loader.default_path())
-    base = loader.load(args.problem, overrides)
-    models = MODELS if args.model == "both" else (args.model,)
-    outcome = sweep.run(base, axes, models, args.out, args.workers, args.scheduler,
-                        args.resume, source=source)
+    base = _load(args, args.intervals)
+    outcome = sweep.run(base, axes, _models(args), args.out, args.workers, args.scheduler,
+                        args.resume, source=str(args.problem or loader.default_path()))
     n_done, n_failed = len(outcome.rows), len(outcome.failed)
     print(f"{n_done} solves recorded in {args.out / sweep.CSV_NAME} "
           f"({n_failed} failed, {outcome.wall_time:.1f} s)")
@@ -176,6 +164,20 @@ def _sweep(args) -> int:
               "run again with --resume to continue", file=sys.stderr)
         return 130
     return EXIT_SOLVER if n_failed else EXIT_OK
+
+
+def _load(args, intervals: int | None = None):
+    """The command line's problem with its ``--set`` (and ``-N``) overrides, validated."""
+    if intervals is not None and intervals < 2:
+        raise ProblemError("-N", intervals, "must be an integer >= 2", "command line")
+    overrides = dict(loader.parse_assignment(text) for text in args.sets)
+    if intervals is not None:
+        overrides["transcription.intervals"] = intervals
+    return loader.load(args.problem, overrides)
+
+
+def _models(args) -> tuple[str, ...]:
+    return MODELS if args.model == "both" else (args.model,)
 
 
 def _prepare_out(out: Path) -> None:
@@ -232,13 +234,12 @@ def table(name: str, results: dict, ratio: float | None, verifications: dict | N
     label_w = max(len(f"{label} [{unit}]") for label, unit, _ in ROWS + VERIFY_ROWS)
     col_w = max(14, *(len(n) for n in names))
     lines = [f"problem: {name}", f"{'':<{label_w}}" + "".join(f"  {n:>{col_w}}" for n in names)]
-    for label, unit, cell in ROWS:
-        text = f"{label} [{unit}]" if unit else label
-        lines.append(f"{text:<{label_w}}" + "".join(f"  {cell(results[n]):>{col_w}}" for n in names))
-    for label, unit, cell in VERIFY_ROWS if verifications else ():
-        text = f"{label} [{unit}]" if unit else label
-        lines.append(f"{text:<{label_w}}" + "".join(
-            f"  {cell(verifications[n]) if n in verifications else '-':>{col_w}}" for n in names))
+    sections = [(ROWS, results)] + ([(VERIFY_ROWS, verifications)] if verifications else [])
+    for rows, source in sections:
+        for label, unit, cell in rows:
+            text = f"{label} [{unit}]" if unit else label
+            lines.append(f"{text:<{label_w}}" + "".join(
+                f"  {cell(source[n]) if n in source else '-':>{col_w}}" for n in names))
     if ratio is not None:
         lines.append(f"\nfour-wheel / bicycle radius ratio: {ratio:.4f}")
     return "\n".join(lines)
@@ -302,11 +303,10 @@ def _convergence(args) -> int:
     levels = convergence.LEVELS
     if args.intervals is not None:
         levels = convergence.check_levels(_int_list(args.intervals))
-    overrides = dict(loader.parse_assignment(text) for text in args.sets)
-    problem = loader.load(args.problem, overrides)
+    problem = _load(args)
     if args.out is not None:
         _prepare_out(args.out)
-    models = MODELS if args.model == "both" else (args.model,)
+    models = _models(args)
     studies = [convergence.study(problem, m, levels) for m in models]
     summary = {"problem": problem.name, "studies": {s.model: s.as_dict() for s in studies}}
     if args.out is not None:
