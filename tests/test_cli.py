@@ -8,6 +8,7 @@ from pathlib import Path
 
 import pytest
 
+from uturn_ocp import loader
 from uturn_ocp.result import CSV_COLUMNS, METRICS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -56,7 +57,8 @@ def test_out_and_plot_write_json_csv_and_figures(tmp_path):
         with open(out / f"trajectory_{model}.csv") as fh:
             rows = list(csv.reader(fh))
         assert tuple(rows[0]) == CSV_COLUMNS
-        assert len(rows) == 1 + 20 * 3 + 1  # t = 0 and every Radau point
+        degree = loader.load(None).transcription.degree
+        assert len(rows) == 1 + 20 * degree + 1  # t = 0 and every Radau point
         data = {k: [float(r[i]) for r in rows[1:]] for i, k in enumerate(rows[0])}
         assert data["t"][0] == 0 and all(b > a for a, b in zip(data["t"], data["t"][1:]))
     for name in ("trajectory", "steering", "course_angle", "wheel_loads", "grip_utilisation"):

@@ -92,6 +92,8 @@ BAD_VALUES = [
     (NVF, "manoeuvre.exit", "curvy"),
     (NVF, "transcription.intervals", 1),
     (NVF, "transcription.intervals", 60.5),
+    (NVF, "transcription.grading", 1.0),
+    (NVF, "transcription.grading", -0.1),
     (NVF, "solver.ipopt.max_cpu_time", [1.0]),
     (NVF, "name", 5),
     (TABLE, "tyre.grip.fy_max", CONVEX_KINK),

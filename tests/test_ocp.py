@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from uturn_ocp import loader, solver as solve, verify, vehicles
+from uturn_ocp import loader, solver as solve, vehicles
 
 NVF = loader.load(None)
 BUNDLED = {p.stem: loader.load(p) for p in loader.bundled_problems()}
@@ -55,31 +55,6 @@ def test_solution_meets_boundary_conditions_and_limits(nvf_results, model):
         assert np.all(t[f"Fz_{w}"] >= -tol)
         assert np.all(np.abs(t[f"Fy_{w}"]) <= t[f"D_{w}"] * (1 + tol))
     assert r.max_lateral_acceleration <= 1.02 * r.steady_state_lateral_acceleration
-
-
-def deviation(problem, model):
-    """Largest position [m] and heading [rad] gap between re-integration and collocation
-    (``verify.verify``: IDAS from the initial state under the optimal steer rate)."""
-    result = solve.solve(problem, model)
-    assert result.success
-    v = verify.verify(result, problem)
-    if v.status != "passed" and not math.isfinite(v.max_position_deviation):
-        return math.inf, math.inf  # IDAS gave up: the controls do not reproduce the path
-    return v.max_position_deviation, v.max_heading_deviation
-
-
-@pytest.mark.parametrize("model", ["bicycle", "four_wheel"])
-def test_independent_reintegration_follows_the_collocated_path(model):
-    """Open-loop re-integration of the optimal controls stays within 1 cm over the whole turn
-    at N = 120. (The exit, with a saturated rear axle, is open-loop unstable: at the default
-    N = 60 the four-wheel path drifts 7 cm in the last quarter while it agrees to 0.1 mm
-    before; the gap shrinks about 10x per doubling of N.)"""
-    fine = loader.override(NVF, {"transcription.intervals": 120})
-    position, heading = deviation(fine, model)
-    assert position < 0.01, position
-    assert heading < 1e-2, heading
-    coarse = loader.override(NVF, {"transcription.intervals": 6, "transcription.degree": 1})
-    assert deviation(coarse, model)[0] > 10 * position  # the check can fail
 
 
 def test_narrowest_road_objective(nvf_results):

@@ -9,7 +9,9 @@ from uturn_ocp import loader, mesh, solver
 from uturn_ocp.problem import ProblemError
 from test_cli import run
 
-NVF = loader.load(None)
+NVF = loader.override(loader.load(None), {"transcription.degree": 3,
+                                           "transcription.grading": 0.0})
+"""Refinement is measured from a uniform degree-3 mesh (the bundled default is graded)."""
 
 
 @pytest.fixture(scope="module")

@@ -171,8 +171,15 @@ class Manoeuvre(_Frozen):
 
 class Transcription(_Frozen):
     scheme: Literal["radau", "legendre"] = "radau"
-    degree: Annotated[int, Field(ge=1, le=9)] = 3
-    intervals: Annotated[int, Field(ge=2, le=5000)] = 60
+    degree: Annotated[int, Field(ge=1, le=9)] = Field(
+        default=4, description="collocation points per interval [-]")
+    intervals: Annotated[int, Field(ge=2, le=5000)] = Field(
+        default=40, description="collocation intervals N [-]")
+    grading: Annotated[float, Field(ge=0, lt=1)] = Field(
+        default=0.6,
+        description="mesh grading a [-]: entry and exit intervals are (1-a)/(1+a) times the "
+        "mid-turn ones (transcription.graded); 0 is a uniform mesh",
+    )
     refine: bool = Field(
         default=False,
         description="adaptive mesh refinement (mesh.refine): split the intervals whose "

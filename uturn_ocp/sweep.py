@@ -20,7 +20,6 @@ one). ``DIR/sweep.json`` holds the definition and, when the sweep ends, its summ
 from __future__ import annotations
 
 import csv
-import itertools
 import json
 import math
 import os
@@ -37,7 +36,7 @@ from typing import Any, Callable, Iterable, Sequence
 import numpy as np
 
 from . import loader, solver
-from .problem import NO_VALUE, Problem, ProblemError
+from .problem import Problem, ProblemError
 from .result import Result
 
 CSV_NAME, JSON_NAME, WARM_DIR = "sweep.csv", "sweep.json", "warm"

@@ -79,19 +79,20 @@ class Transcription:
         """The NLP parameter vector P = [p, OCP_PARAMS, mesh fractions].
 
         ``fractions``: length of each interval as a fraction of T (N values > 0 summing to 1);
-        None is the uniform mesh.
+        None is the problem's default mesh, :func:`graded` by ``transcription.grading``.
         """
         v, man = problem.vehicle, problem.manoeuvre
         T0 = self._nominal_time(problem, guess)
         scales = [guess.radius, guess.radius, math.pi, max(abs(guess.beta), 0.02),
                   man.speed / guess.radius, guess.ay, T0, 2 * guess.radius]
         return np.r_[self.model.param_values(problem), v.max_steer, v.max_steer_rate,
-                     man.heading_change, scales, self._checked_fractions(fractions)]
+                     man.heading_change, scales,
+                     self._checked_fractions(fractions, problem.transcription.grading)]
 
-    def _checked_fractions(self, fractions) -> np.ndarray:
+    def _checked_fractions(self, fractions, grading: float) -> np.ndarray:
         N = self.structure.intervals
         if fractions is None:
-            return np.full(N, 1.0 / N)
+            return graded(N, grading)
         f = np.asarray(fractions, dtype=float).ravel()
         if f.size != N or not np.all(np.isfinite(f)) or np.any(f <= 0) \
                 or abs(f.sum() - 1.0) > 1e-9:
@@ -231,6 +232,18 @@ class Transcription:
         if "W" in idx:
             out["W"] = float(w[idx["W"]][0]) * self._ocp(P, "s_W")
         return out
+
+
+def graded(intervals: int, grading: float) -> np.ndarray:
+    """Interval lengths as fractions of T [-] for the default mesh: t/T = s - a sin(2 pi s)/(2 pi)
+    at s = k/N, so intervals at the entry and the exit are (1 - a)/(1 + a) times those in
+    the middle of the turn (a = ``grading``; 0 is uniform). The entry and exit hold the steer
+    switches and the fast sideslip/yaw transients, and the exit is open-loop unstable."""
+    s = np.linspace(0.0, 1.0, intervals + 1)
+    t = s - grading * np.sin(2 * np.pi * s) / (2 * np.pi)
+    t[0], t[-1] = 0.0, 1.0
+    f = np.diff(t)
+    return f / f.sum()
 
 
 def build(structure: Structure) -> Transcription:

@@ -34,5 +34,6 @@ manoeuvre:
   objective: time
 transcription:
   scheme: radau
-  degree: 3
-  intervals: 60
+  degree: 4                  # collocation points per interval
+  intervals: 40              # N
+  grading: 0.6               # entry/exit intervals 1/4 of the mid-turn ones (0 = uniform)
