@@ -23,10 +23,13 @@ def main(key: str, start: float, stop: float, count: int, doc: str, argv=None) -
     parser.add_argument("--out", type=Path, default=Path("sweeps") / key.rsplit(".", 1)[-1],
                         help="output directory (default sweeps/<quantity>)")
     parser.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
+    parser.add_argument("--starts", type=int, default=1,
+                        help="start points per design besides the continuation, keeping the "
+                        "better optimum (default 1; docs/sweeps.md uses 3)")
     args = parser.parse_args(argv)
     axis = uo.Axis.linspace(key, start, stop, args.count)
     result = uo.run_sweep(uo.load_problem(), [axis], out=args.out, workers=args.workers,
-                          resume=args.resume, source=str(uo.default_path()))
+                          resume=args.resume, starts=args.starts, source=str(uo.default_path()))
     for path in sweep_plots.write_all(result, args.out):
         print(f"wrote {path}")
     print(f"{len(result.rows)} solves in {args.out / 'sweep.csv'}, {len(result.failed)} failed, "

@@ -85,6 +85,19 @@ def test_warm_continuation_gives_the_cold_optimum():
         assert warm == pytest.approx(cold.effective_radius, rel=1e-6)
 
 
+def test_extra_starts_never_keep_a_worse_optimum_than_continuation():
+    """Above about 400 kg continuation follows a branch of optima that is no longer the best
+    (docs/sweeps.md); --starts 3 finds the faster one and keeps it."""
+    axis = sweep.Axis.linspace("vehicle.mass", 380.0, 440.0, 7)
+    plain = {r["point"]: r for r in sweep.run(NVF, [axis], ["bicycle"]).rows}
+    guarded = {r["point"]: r for r in sweep.run(NVF, [axis], ["bicycle"], starts=3).rows}
+    for i in plain:
+        assert guarded[i]["success"]
+        assert guarded[i]["final_time"] <= plain[i]["final_time"] * (1 + 1e-6)
+    assert guarded[6]["final_time"] < 0.97 * plain[6]["final_time"]  # the other branch
+    assert "starts" in guarded[6]["attempts"]
+
+
 # --- the walk -------------------------------------------------------------------------------
 
 def test_serpentine_steps_to_a_neighbour_every_time():

@@ -134,6 +134,9 @@ def _add_sweep(sub) -> None:
     s.add_argument("--resume", action="store_true",
                    help="skip the points already in DIR/sweep.csv and continue the sweep")
     s.add_argument("--plot", action="store_true", help="write the sweep figures into --out")
+    s.add_argument("--starts", type=int, default=1, metavar="K",
+                   help="also solve every point from K start points and keep the better "
+                   "optimum (default 1: continuation only; slower)")
     s.set_defaults(run=_sweep)
 
 
@@ -145,10 +148,12 @@ def _sweep(args) -> int:
                            "or --values KEY=V1,V2", "command line")
     if args.workers < 1:
         raise ProblemError("--workers", args.workers, "must be an integer >= 1", "command line")
+    _check_starts(args.starts)
     axes = [sweep.parse_range(t) for t in args.ranges] + [sweep.parse_values(t) for t in args.lists]
     base = _load(args, args.intervals)
     outcome = sweep.run(base, axes, _models(args), args.out, args.workers, args.scheduler,
-                        args.resume, source=str(args.problem or loader.default_path()))
+                        args.resume, starts=args.starts,
+                        source=str(args.problem or loader.default_path()))
     n_done, n_failed = len(outcome.rows), len(outcome.failed)
     print(f"{n_done} solves recorded in {args.out / sweep.CSV_NAME} "
           f"({n_failed} failed, {outcome.wall_time:.1f} s)")

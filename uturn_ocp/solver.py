@@ -58,15 +58,17 @@ class Built:
     build_time: float
 
 
-UNSCALED_MUMPS = {"mumps_scaling": 0, "mumps_permuting_scaling": 0}
-"""MUMPS without its own row/column scaling: the NLP is scaled already, and MUMPS' scaling
-costs more than the factorization (measured: 20 % of a cold solve, 60 % of a warm one)."""
+LIGHT_MUMPS = {"mumps_permuting_scaling": 0, "mumps_scaling": 8}
+"""MUMPS without its MC64 permuting scaling, which costs more than the factorization of these
+KKT systems, keeping its cheap iterative row/column scaling (measured on 18 cold NVF solves:
+4.6 s against 6.4 s with MUMPS' defaults; with no scaling at all one of them took 30 times
+longer per iteration)."""
 
 OPTION_SETS = {
-    "cold": dict(UNSCALED_MUMPS),
+    "cold": dict(LIGHT_MUMPS),
     # from a converged neighbour: start the barrier small and keep the point (and its
     # multipliers) where it is instead of pushing it into the interior
-    "warm": {**UNSCALED_MUMPS, "warm_start_init_point": "yes", "mu_init": 1e-5,
+    "warm": {**LIGHT_MUMPS, "warm_start_init_point": "yes", "mu_init": 1e-5,
              "mu_strategy": "adaptive", "warm_start_bound_push": 1e-6,
              "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6},
     # the last resort for a point that failed cold: another barrier strategy, more room from

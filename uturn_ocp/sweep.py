@@ -45,6 +45,8 @@ RESULT_COLUMNS = ("model", "success", "status", "effective_radius", "width", "fi
                   "min_wheel_load",
                   "limited_by", "iterations", "attempts", "solve_time")
 """CSV columns after the point index and the swept values [SI: m, s, m/s^2, N]."""
+WORKER_ERROR = "worker_error"
+"""Status of a point whose worker raised or died; ``resume`` solves such points again."""
 TIMING_COLUMNS = ("solve_time",)
 """Columns that measure this machine, not the design (they differ between identical runs)."""
 
@@ -152,10 +154,24 @@ def chains(count: int, segments: int) -> list[range]:
 # --- solving one point (runs in a worker) -------------------------------------------------------
 
 def solve_point(problem: Problem, model: str, intervals: int | None,
-                warm_start: Result | None) -> Result:
+                warm_start: Result | None, starts: int = 1) -> Result:
     """The robust solve of one point, trimmed for the trip back from a worker: metrics and the
-    warm state (primal, dual, parameters), no trajectory."""
-    result = solver.solve_robust(problem, model, intervals, warm_start)
+    warm state (primal, dual, parameters), no trajectory.
+
+    ``starts`` > 1 also solves the point from that many start points (``starts.solve_starts``)
+    and keeps whichever of those and the continuation has the lower objective: continuation
+    follows one branch of optima, which need not stay the best one (docs/sweeps.md).
+    """
+    result = replace(solver.solve_robust(problem, model, intervals, warm_start),
+                     starts=None)
+    if starts > 1:
+        from . import starts as multistart
+        guarded = multistart.solve_starts(problem, model, starts, intervals)
+        tr = solver.built(problem, model, intervals).transcription
+        J = [multistart.objective(tr, r.warm["w"], r.warm["P"]) if r.success else math.inf
+             for r in (result, guarded)]
+        if J[1] < J[0] - 1e-9 * abs(J[0]):
+            result = replace(guarded, attempts=guarded.attempts + ("starts",))
     return replace(result, trajectory={}, mesh={})
 
 
@@ -354,6 +370,8 @@ class SweepCSV:
                     continue  # a row cut short by a crash: solve that point again
                 row = {k: _typed(v) for k, v in zip(self.header, line)}
                 row["model"], row["status"] = str(row["model"]), str(row["status"])
+                if row["status"] == WORKER_ERROR:
+                    continue  # the worker died, not the design: solve that point again
                 rows[(row["model"], row["point"])] = row
         return rows
 
@@ -407,6 +425,7 @@ class SweepResult:
 def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODELS,
         out: str | Path | None = None, workers: int = 1, scheduler: str | None = None,
         resume: bool = False, intervals: int | None = None, segments: int | None = None,
+        starts: int = 1,
         progress: bool | None = None, source: str = "<sweep>") -> SweepResult:
     """Solve every point of the grid for every model.
 
@@ -421,6 +440,8 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
     segments : continuation chains per model (default: enough to keep the workers busy,
         ``ceil(workers / len(models))``); it is part of the sweep definition, since each chain
         starts cold, and ``resume`` takes it from sweep.json.
+    starts : start points per point besides the continuation (1: continuation only); the
+        lower objective is kept, see :func:`solve_point`.
     progress : a tqdm bar on stderr (default: only when stderr is a terminal).
     """
     models = tuple(models)
@@ -439,7 +460,8 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
     try:
         if out is not None:
             _prepare(out)
-            definition = _definition(base, axes, models, intervals, source, segments, workers,
+            definition = _definition(base, axes, models, (intervals, starts), source, segments,
+                                     workers,
                                      scheduler, out / JSON_NAME if resume else None)
             segments = definition["segments"]
             csv_file = SweepCSV(out / CSV_NAME, keys, resume)
@@ -449,7 +471,7 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
         if segments is None:
             segments = max(1, math.ceil(pool.workers / len(models)))
         done = set(csv_file.done) if csv_file else set()
-        _walk(grid, keys, models, intervals, chains(len(grid), segments), done, pool,
+        _walk(grid, keys, models, (intervals, starts), chains(len(grid), segments), done, pool,
               csv_file, result, out, progress)
     except KeyboardInterrupt:
         result.interrupted = True
@@ -464,7 +486,7 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
     return result
 
 
-def _walk(grid, keys, models, intervals, chain_ranges, done, pool, csv_file, result, out,
+def _walk(grid, keys, models, settings, chain_ranges, done, pool, csv_file, result, out,
           progress) -> None:
     """Keep one point of every chain in flight; on each completion record it and send the
     chain's next point, warm-started from the chain's last solved point."""
@@ -483,8 +505,8 @@ def _walk(grid, keys, models, intervals, chain_ranges, done, pool, csv_file, res
     def send(m, c):
         if todo[m, c]:
             i = todo[m, c].pop(0)
-            future = pool.submit(lanes[m, c], solve_point, grid[i].problem, m, intervals,
-                                 warm.get((m, c)))
+            future = pool.submit(lanes[m, c], solve_point, grid[i].problem, m, settings[0],
+                                 warm.get((m, c)), settings[1])
             pending[future] = (m, c, i)
 
     try:
@@ -535,7 +557,7 @@ def _outcome(future, problem: Problem, model: str) -> Result:
         return future.result()
     except Exception as exc:  # noqa: BLE001 - recorded as the point's status, the sweep goes on
         text = f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}"
-        return Result.failure(problem.name, model, "worker_error", text,
+        return Result.failure(problem.name, model, WORKER_ERROR, text,
                               problem.manoeuvre.heading_change)
 
 
@@ -562,12 +584,13 @@ def _prepare(out: Path) -> None:
         raise ProblemError("--out", str(out), "directory is not writable", "command line")
 
 
-def _definition(base, axes, models, intervals, source, segments, workers, scheduler,
+def _definition(base, axes, models, settings, source, segments, workers, scheduler,
                 previous: Path | None) -> dict:
     """The sweep's definition; on resume it must match the one in sweep.json."""
     definition = {"problem": base.name, "source": source,
+                  "base_problem": base.model_dump(mode="json"),
                   "axes": [{"key": a.key, "values": list(a.values)} for a in axes],
-                  "models": list(models), "intervals": intervals,
+                  "models": list(models), "intervals": settings[0], "starts": settings[1],
                   "segments": segments if segments is not None
                   else max(1, math.ceil(_workers_of(workers, scheduler) / len(models)))}
     if previous is not None and previous.exists():
@@ -581,7 +604,7 @@ def _definition(base, axes, models, intervals, source, segments, workers, schedu
         if mine != theirs:
             changed = [k for k in mine if mine[k] != theirs[k]]
             raise ProblemError("--resume", str(previous), f"defines another sweep ({', '.join(changed)} "
-                               "differ); use the same problem, --param/--values and --model",
+                               "differ); use the same problem, --set, --param/--values, --model and --starts",
                                "command line")
         definition["segments"] = old["segments"]
     return definition
