@@ -159,7 +159,8 @@ def _sweep(args) -> int:
           f"({n_failed} failed, {outcome.wall_time:.1f} s)")
     for row in outcome.failed:
         at = ", ".join(f"{k}={row[k]}" for k in outcome.keys)
-        print(f"failed: {row['model']} at {at}: {row['status']}", file=sys.stderr)
+        print(f"failed: {row['model']} at {at}: {row['status']} ({row['message']})",
+              file=sys.stderr)
     if args.plot and outcome.rows:
         from . import sweep_plots
         for path in sweep_plots.write_all(outcome, args.out):

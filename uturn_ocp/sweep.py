@@ -40,7 +40,8 @@ from .problem import Problem, ProblemError
 from .result import Result
 
 CSV_NAME, JSON_NAME, WARM_DIR = "sweep.csv", "sweep.json", "warm"
-RESULT_COLUMNS = ("model", "success", "status", "effective_radius", "width", "final_time",
+RESULT_COLUMNS = ("model", "success", "status", "message", "effective_radius", "width",
+                  "final_time",
                   "steady_state_radius", "steady_state_limited_by", "max_lateral_acceleration",
                   "min_wheel_load",
                   "limited_by", "iterations", "attempts", "solve_time")
@@ -369,7 +370,8 @@ class SweepCSV:
                 if len(line) != len(self.header):
                     continue  # a row cut short by a crash: solve that point again
                 row = {k: _typed(v) for k, v in zip(self.header, line)}
-                row["model"], row["status"] = str(row["model"]), str(row["status"])
+                for column in ("model", "status", "message"):
+                    row[column] = str(row[column])
                 if row["status"] == WORKER_ERROR:
                     continue  # the worker died, not the design: solve that point again
                 rows[(row["model"], row["point"])] = row
