@@ -440,8 +440,9 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
     workers : local processes (1: this process). ``scheduler``: a Dask address instead.
     resume : skip the points already in ``out/sweep.csv`` and continue their chains.
     segments : continuation chains per model (default: enough to keep the workers busy,
-        ``ceil(workers / len(models))``); it is part of the sweep definition, since each chain
-        starts cold, and ``resume`` takes it from sweep.json.
+        ``ceil(workers / len(models))``, for a Dask cluster the workers it has when the sweep
+        starts); it is part of the sweep definition, since each chain starts cold, and
+        ``resume`` takes it from sweep.json.
     starts : start points per point besides the continuation (1: continuation only); the
         lower objective is kept, see :func:`solve_point`.
     progress : a tqdm bar on stderr (default: only when stderr is a terminal).
@@ -460,20 +461,18 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
     result = SweepResult(keys, models, out=out)
     csv_file = None
     try:
+        pool = executor(workers, scheduler)
+        segments = segments or max(1, math.ceil(pool.workers / len(models)))
         if out is not None:
             _prepare(out)
-            definition = _definition(base, axes, models, (intervals, starts), source, segments,
-                                     workers,
-                                     scheduler, out / JSON_NAME if resume else None)
+            definition = _definition(base, axes, models, intervals, starts, source, segments,
+                                     out / JSON_NAME if resume else None)
             segments = definition["segments"]
             csv_file = SweepCSV(out / CSV_NAME, keys, resume)
             result.rows.extend(csv_file.done.values())
             _write_json(out, definition, None)
-        pool = executor(workers, scheduler)
-        if segments is None:
-            segments = max(1, math.ceil(pool.workers / len(models)))
         done = set(csv_file.done) if csv_file else set()
-        _walk(grid, keys, models, (intervals, starts), chains(len(grid), segments), done, pool,
+        _walk(grid, keys, models, intervals, starts, chains(len(grid), segments), done, pool,
               csv_file, result, out, progress)
     except KeyboardInterrupt:
         result.interrupted = True
@@ -488,8 +487,8 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
     return result
 
 
-def _walk(grid, keys, models, settings, chain_ranges, done, pool, csv_file, result, out,
-          progress) -> None:
+def _walk(grid, keys, models, intervals, starts, chain_ranges, done, pool, csv_file, result,
+          out, progress) -> None:
     """Keep one point of every chain in flight; on each completion record it and send the
     chain's next point, warm-started from the chain's last solved point."""
     todo = {(m, c): [i for i in rng if (m, i) not in done]
@@ -507,8 +506,8 @@ def _walk(grid, keys, models, settings, chain_ranges, done, pool, csv_file, resu
     def send(m, c):
         if todo[m, c]:
             i = todo[m, c].pop(0)
-            future = pool.submit(lanes[m, c], solve_point, grid[i].problem, m, settings[0],
-                                 warm.get((m, c)), settings[1])
+            future = pool.submit(lanes[m, c], solve_point, grid[i].problem, m, intervals,
+                                 warm.get((m, c)), starts)
             pending[future] = (m, c, i)
 
     try:
@@ -586,15 +585,15 @@ def _prepare(out: Path) -> None:
         raise ProblemError("--out", str(out), "directory is not writable", "command line")
 
 
-def _definition(base, axes, models, settings, source, segments, workers, scheduler,
+def _definition(base, axes, models, intervals, starts, source, segments,
                 previous: Path | None) -> dict:
-    """The sweep's definition; on resume it must match the one in sweep.json."""
+    """The sweep's definition; on resume it must match the one in sweep.json (whose chain
+    count it keeps)."""
     definition = {"problem": base.name, "source": source,
                   "base_problem": base.model_dump(mode="json"),
                   "axes": [{"key": a.key, "values": list(a.values)} for a in axes],
-                  "models": list(models), "intervals": settings[0], "starts": settings[1],
-                  "segments": segments if segments is not None
-                  else max(1, math.ceil(_workers_of(workers, scheduler) / len(models)))}
+                  "models": list(models), "intervals": intervals, "starts": starts,
+                  "segments": segments}
     if previous is not None and previous.exists():
         try:
             old = json.loads(previous.read_text())["definition"]
@@ -610,12 +609,6 @@ def _definition(base, axes, models, settings, source, segments, workers, schedul
                                "command line")
         definition["segments"] = old["segments"]
     return definition
-
-
-def _workers_of(workers: int, scheduler: str | None) -> int:
-    """Workers the sweep plans for (a remote cluster counts as ``workers``: its size is only
-    known once connected, and the plan must not depend on it for resume to be exact)."""
-    return (check_scheduler(scheduler) if scheduler else 0) or workers
 
 
 def summary(result: SweepResult, n_points: int) -> dict:
