@@ -1,12 +1,14 @@
-"""Build and solve times of both models at N = 30, 60, 120, 240 on the bundled NVF problem.
+"""Build and solve times of both models at N = 20, 40, 80, 160 on the bundled NVF problem.
 
 Run:  OMP_NUM_THREADS=1 python scripts/benchmark.py [--repeats 3]
 
 Prints, per model and N: build time (NLP + IPOPT set-up, once), median solve time over the
 repeats (after the build), iterations, time per iteration, and the ratio of each figure to the
-N = 30 baseline measured in the same run; then the log-log growth exponent of solve time in N
-and the targets (N = 60: solve <= 0.15 s bicycle, <= 0.30 s four-wheel, build <= 0.5 s;
-exponent <= 1). Timings are of this machine, now: read them as figures, not as pass/fail.
+N = 20 baseline measured in the same run; then the log-log growth exponent of solve time in N
+and the targets at the default mesh (N = 40, Radau degree 4, graded; the targets were set for
+the former default N = 60, degree 3, which has 10 % more variables): solve <= 0.15 s bicycle,
+<= 0.30 s four-wheel, build <= 0.5 s; exponent <= 1. Timings are of this machine, now: read
+them as figures, not as pass/fail.
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ import numpy as np  # noqa: E402
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp import solver  # noqa: E402
 
-GRID = (30, 60, 120, 240)
+GRID = (20, 40, 80, 160)
 TARGETS = {"bicycle": 0.15, "four_wheel": 0.30}
 BUILD_TARGET = 0.5
 
@@ -55,10 +57,11 @@ def main() -> None:
         n = np.log([r[0] for r in rows])
         exponent = np.polyfit(n, np.log([r[2] for r in rows]), 1)[0]
         per_iter = np.polyfit(n, np.log([r[2] / r[3] for r in rows]), 1)[0]
-        at60 = next(r for r in rows if r[0] == 60)
+        default_n = problem.transcription.intervals
+        at60 = next(r for r in rows if r[0] == default_n)
         print(f"  growth exponent of solve time in N: {exponent:.2f} "
               f"(per iteration: {per_iter:.2f}); target <= 1")
-        print(f"  N = 60: solve {at60[2]:.3f} s (target {TARGETS[model]:.2f} s, "
+        print(f"  N = {default_n}: solve {at60[2]:.3f} s (target {TARGETS[model]:.2f} s, "
               f"{'met' if at60[2] <= TARGETS[model] else 'NOT met'}), build {at60[1]:.3f} s "
               f"(target {BUILD_TARGET} s, {'met' if at60[1] <= BUILD_TARGET else 'NOT met'})")
 
