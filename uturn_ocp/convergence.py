@@ -156,6 +156,7 @@ def plot(studies: list[Study], path) -> None:
     """PNG at ``path``: |Q_N - Q_extrapolated| against N (log-log) for T and R_eff of each
     study, with reference slopes 1 and 2, and the IPOPT solve time against N."""
     from matplotlib.figure import Figure  # matplotlib only when asked for; no pyplot state
+    from matplotlib.ticker import NullFormatter
 
     from .plots import MODEL_COLOURS
 
@@ -178,8 +179,11 @@ def plot(studies: list[Study], path) -> None:
             top = ax.get_ylim()[1]
             for p, style in ((1, ":"), (2, "--")):
                 ax.loglog(N, top * (N / N[0]) ** -p, "k" + style, lw=0.8, label=f"slope -{p}")
+    levels = sorted({level.intervals for s in studies for level in s.levels})
     for ax, title, unit in zip(axes, ("|T(N) - T extrapolated|", "|R_eff(N) - R_eff extrapolated|",
                                       "IPOPT solve time"), ("s", "m", "s")):
+        ax.set_xticks(levels, [str(n) for n in levels])  # the levels, not log-minor labels
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title(title)
         ax.set_xlabel("intervals N [-]")
         ax.set_ylabel(f"[{unit}]")
