@@ -1,5 +1,5 @@
-"""Mesh convergence: solve on a sequence of uniform meshes, each started from the previous
-solution interpolated onto the finer mesh, and estimate the observed order of convergence and
+"""Mesh convergence: solve on a sequence of meshes (each graded like the problem's default),
+each started from the previous solution interpolated onto the finer mesh, and estimate the observed order of convergence and
 the Richardson-extrapolated limit of the final time and the effective radius.
 
 For a quantity Q_N that behaves like Q + c h^p (h = T/N) on meshes refined by a constant
@@ -104,8 +104,8 @@ class Study:
 
 
 def study(problem: Problem, model: str, levels=LEVELS) -> Study:
-    """Solve ``model`` at every N of ``levels`` (uniform meshes), each from the previous
-    solution interpolated onto the new mesh (the default guess for the first, or if the
+    """Solve ``model`` at every N of ``levels`` (graded like the problem's mesh), each from the
+    previous solution interpolated onto the new mesh (the default guess for the first, or if the
     previous failed), and estimate orders and limits. A failed level is recorded, not raised.
     """
     levels = check_levels(levels, "levels")

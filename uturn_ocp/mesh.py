@@ -169,13 +169,13 @@ class RefineStep:
 def refine(problem: Problem, model: str, tol: float | None = None,
            max_iter: int | None = None, intervals: int | None = None,
            first: Result | None = None) -> Result:
-    """Solve on the problem's uniform mesh, then split the intervals whose error estimate
-    (``error_estimate``) exceeds ``tol`` and re-solve, warm-started from the interpolated
+    """Solve on the problem's default mesh (graded by ``transcription.grading``), then split
+    the intervals whose error estimate (``error_estimate``) exceeds ``tol`` and re-solve, warm-started from the interpolated
     previous solution, until every interval is under ``tol`` or ``max_iter`` re-meshes.
 
     ``tol`` [-] and ``max_iter`` default to ``transcription.refine_tol`` and
     ``transcription.refine_max_iter``; ``first``: a solved Result of this problem to start
-    from instead of the uniform solve (e.g. the best of several starts). Returns the last
+    from instead of the default-mesh solve (e.g. the best of several starts). Returns the last
     successful Result, its ``refinement`` holding the history, or the failed Result if the
     first solve fails.
     """

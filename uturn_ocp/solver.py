@@ -173,7 +173,8 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     ``warm_start``: a solved Result of the same structure to start from (primal and dual);
     ``kind``: the IPOPT option set (``OPTION_SETS``), by default 'warm' with a usable warm
     start and 'cold' without one. ``fractions``: interval lengths as fractions of T (N values
-    summing to 1; None: uniform); a new mesh with the same N needs no rebuild.
+    summing to 1; None: the problem's graded default mesh, ``transcription.graded``); a new
+    mesh with the same N needs no rebuild.
     ``initial``: ``initial(transcription, P) -> x0``, a primal start point used instead of the
     default guess when there is no usable warm start (e.g. ``mesh.interpolator``).
     """
