@@ -214,14 +214,14 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     solve_time = time.perf_counter() - start
     success, message = IPOPT_STATUS.get(status, (False, status))
     w = np.asarray(sol["x"]).ravel()
-    traj = sample(tr, w, P)
+    raw = tr.unpack(w, P)
+    traj = sample(tr, raw, P)
     y = traj["y"]
     loads = np.vstack([traj[f"Fz_{wh}"] for wh in WHEELS])
     min_load = float(loads.min())
     lifted = min_load <= WHEEL_LIFT_TOL * problem.vehicle.mass * G
     steer_bound = np.max(np.abs(traj["delta"])) >= problem.vehicle.max_steer * (1 - 1e-6)
     limited_by = "wheel_lift" if lifted else "steer_limit" if steer_bound else "grip"
-    raw = tr.unpack(w, P)
     return Result(
         problem=problem.name, model=model, success=bool(success), status=status,
         message=message, final_time=float(traj["t"][-1]),
@@ -295,13 +295,13 @@ def _algebraic_solver(model: vehicles.VehicleModel) -> ca.Function:
                          ca.Function("alg", [z, ca.vertcat(x, u, p)], [residual]))
 
 
-def sample(tr: Transcription, w: np.ndarray, P: np.ndarray) -> dict:
-    """Trajectory columns (see ``result.CSV_COLUMNS``) at every node of the solution.
+def sample(tr: Transcription, raw: dict, P: np.ndarray) -> dict:
+    """Trajectory columns (see ``result.CSV_COLUMNS``) at every node of the unpacked solution
+    ``raw`` (``Transcription.unpack``).
 
     Where a_y is not a decision variable (t = 0, Legendre interval ends) it is found from
     the algebraic loop by Newton's method.
     """
-    raw = tr.unpack(w, P)
     model = tr.model
     n_p = model.f.size1_in(3)
     p = P[:n_p]
