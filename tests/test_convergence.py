@@ -113,3 +113,19 @@ def test_convergence_bad_input_is_one_line_exit_2(args):
     proc = run("convergence", "--model", "bicycle", *args)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+
+
+def test_cold_levels_are_the_default_start_solves():
+    """``chained=False`` solves each level from the default guess: each level equals a plain
+    solve at that N (no chain that could carry it onto another local optimum)."""
+    from uturn_ocp import loader, solver
+
+    problem = loader.load(None)
+    study = convergence.study(problem, "bicycle", (10, 20, 40), chained=False)
+    for level in study.levels:
+        plain = solver.solve_robust(problem, "bicycle", level.intervals)
+        assert level.success and plain.success
+        assert level.final_time == pytest.approx(plain.final_time, rel=1e-9)
+        assert level.effective_radius == pytest.approx(plain.effective_radius, rel=1e-9)
+    assert all(p > 0 for p in study.orders["final_time"])
+    assert "note:" not in convergence.table([study])

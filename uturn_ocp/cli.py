@@ -293,6 +293,8 @@ def _add_convergence(sub) -> None:
     s.add_argument("--intervals", default=None, metavar="N1,N2,...",
                    help="interval counts, at least three with a constant ratio "
                    "(default 20,40,80,160,320)")
+    s.add_argument("--cold", action="store_true",
+                   help="solve every level from the default guess, not from the previous level")
     s.add_argument("--out", type=Path, help="directory for convergence.json (and the plot)")
     s.add_argument("--plot", action="store_true", help="write convergence.png into --out")
     s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
@@ -313,7 +315,7 @@ def _convergence(args) -> int:
     if args.out is not None:
         _prepare_out(args.out)
     models = _models(args)
-    studies = [convergence.study(problem, m, levels) for m in models]
+    studies = [convergence.study(problem, m, levels, chained=not args.cold) for m in models]
     summary = {"problem": problem.name, "studies": {s.model: s.as_dict() for s in studies}}
     if args.out is not None:
         (args.out / "convergence.json").write_text(json.dumps(summary, indent=2) + "\n")

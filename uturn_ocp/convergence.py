@@ -103,16 +103,19 @@ class Study:
                 "extrapolated": {k: clean(v) for k, v in self.extrapolated.items()}}
 
 
-def study(problem: Problem, model: str, levels=LEVELS) -> Study:
+def study(problem: Problem, model: str, levels=LEVELS, chained: bool = True) -> Study:
     """Solve ``model`` at every N of ``levels`` (graded like the problem's mesh), each from the
     previous solution interpolated onto the new mesh (the default guess for the first, or if the
     previous failed), and estimate orders and limits. A failed level is recorded, not raised.
+
+    ``chained=False`` solves every level from the default guess instead: slower, but a chain
+    can carry the solution onto another local optimum between levels (docs/validation.md §2).
     """
     levels = check_levels(levels, "levels")
     rows, previous = [], None
     for N in levels:
         initial = None
-        if previous is not None and previous.success:
+        if chained and previous is not None and previous.success:
             prev_tr = solver.built(problem, model, previous.intervals).transcription
             initial = mesh.interpolator(mesh.Polynomial.of_result(prev_tr, previous))
         result = solver.solve_robust(problem, model, N, initial=initial)
@@ -148,6 +151,9 @@ def table(studies: list[Study]) -> str:
             orders = ", ".join(f"{p:.2f}" for p in s.orders[q])
             lines.append(f"  {label}: observed orders {orders}; extrapolated "
                          f"{s.extrapolated[q]:.6f} {unit}")
+        if not all(math.isfinite(p) and p > 0 for p in s.orders["final_time"]):
+            lines.append("  note: the orders of T are not all positive: the levels may sit on "
+                         "different local optima (docs/validation.md); compare with --cold")
         lines.append("")
     return "\n".join(lines).rstrip()
 
