@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from . import vehicles
 from .collocation import lagrange
 from .problem import Problem
 from .result import Result
@@ -109,7 +110,6 @@ def defects(tr: Transcription, w: np.ndarray, P: np.ndarray,
     same scaled units as the collocation constraints, at points where they are not imposed;
     a_y there solves the algebraic loop (Newton from the interpolated value).
     """
-    from .solver import _algebraic_solver  # the same Newton solve as ``solver.sample``
 
     poly = Polynomial.of(tr, w, P)
     N = poly.intervals
@@ -124,7 +124,7 @@ def defects(tr: Transcription, w: np.ndarray, P: np.ndarray,
     Xf = X.reshape(N * m, NX)
     u = np.repeat(poly.u, m)
     xup = np.vstack([Xf.T, u[None, :], np.tile(p[:, None], (1, N * m))])
-    z = np.asarray(_algebraic_solver(tr.model).map(N * m)(z0.reshape(1, -1), xup))
+    z = np.asarray(vehicles.ay_solver(tr.model).map(N * m)(z0.reshape(1, -1), xup))
     xdot = np.asarray(tr.model.f.map(N * m)(Xf.T, u[None, :], z, xup[NX + 1:])[0]).T
     h = np.diff(poly.t_mesh)
     scale = tr._state_scale(P)

@@ -286,15 +286,6 @@ def solve_models(problem: Problem, models=MODELS, intervals: int | None = None,
     return out
 
 
-@lru_cache(maxsize=None)
-def _algebraic_solver(model: vehicles.VehicleModel) -> ca.Function:
-    x, u, z = ca.SX.sym("x", 6), ca.SX.sym("u", 1), ca.SX.sym("z", 1)
-    p = ca.SX.sym("p", model.f.size1_in(3))
-    residual = model.f(x=x, u=u, z=z, p=p)["alg"]
-    return ca.rootfinder("ay_loop", "newton",
-                         ca.Function("alg", [z, ca.vertcat(x, u, p)], [residual]))
-
-
 def sample(tr: Transcription, raw: dict, P: np.ndarray) -> dict:
     """Trajectory columns (see ``result.CSV_COLUMNS``) at every node of the unpacked solution
     ``raw`` (``Transcription.unpack``).
@@ -306,7 +297,7 @@ def sample(tr: Transcription, raw: dict, P: np.ndarray) -> dict:
     n_p = model.f.size1_in(3)
     p = P[:n_p]
     X, U, Z = raw["X"], raw["U"], raw["Z"].copy()
-    rf = _algebraic_solver(model)
+    rf = vehicles.ay_solver(model)
     for i in np.flatnonzero(~raw["is_colloc"]):
         neighbour = Z[i + 1] if i + 1 < len(Z) and np.isfinite(Z[i + 1]) else 0.0
         Z[i] = float(rf(neighbour, np.r_[X[i], U[i], p]))

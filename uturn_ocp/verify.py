@@ -155,25 +155,12 @@ def simulate(model: vehicles.VehicleModel, p: np.ndarray, t_mesh, delta_rate, x0
         xk, zk = xs[:, -1], float(zs[-1])
     X, Z = np.array(X), np.array(Z)
     if X.shape[0] > 1:  # a_y at t0 is not integrated: close the loop there (as IDAS does)
-        Z[0] = _consistent_ay(model, X[0], U[0], p, Z[1])
+        Z[0] = float(vehicles.ay_solver(model)(Z[1], np.r_[X[0], U[0], p]))
     n = X.shape[0]
     out = model.f.map(n)(X.T, np.asarray(U)[None, :], Z[None, :], np.tile(p[:, None], (1, n)))
     o = dict(zip(model.f.name_out(), (np.asarray(v) for v in out)))
     return Simulation(np.array(t), X, np.array(U), o["ay"].ravel(), o["alpha"].T, o["Fz"].T,
                       np.array(K), success, message)
-
-
-@lru_cache(maxsize=None)
-def _ay_rootfinder(model: vehicles.VehicleModel) -> ca.Function:
-    x, u, z = ca.SX.sym("x", 6), ca.SX.sym("u", 1), ca.SX.sym("z", 1)
-    p = ca.SX.sym("p", model.f.size1_in(3))
-    residual = model.f(x=x, u=u, z=z, p=p)["alg"]
-    return ca.rootfinder("ay0", "newton", ca.Function("alg", [z, ca.vertcat(x, u, p)],
-                                                      [residual]))
-
-
-def _consistent_ay(model, x, u, p, guess) -> float:
-    return float(_ay_rootfinder(model)(guess, np.r_[x, u, p]))
 
 
 # --- the verification --------------------------------------------------------------------
