@@ -6,13 +6,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
 from . import loader
 from .problem import NO_VALUE, ProblemError
-from .result import report
+from .result import prepare_directory, report
 from .solver import MODELS, solve_models, watch_interrupt
 from .verify import HEADING_TOL, POSITION_TOL, verify_all
 
@@ -84,7 +83,7 @@ def _solve(args) -> int:
             raise ProblemError(flag, value, "must be a finite number > 0", "command line")
     problem = _load(args, args.intervals)
     if args.out is not None:
-        _prepare_out(args.out)
+        prepare_directory(args.out)
     models = _models(args)
     _check_starts(args.starts)
     results = solve_models(problem, models, starts=args.starts, refine=args.refine or None)
@@ -184,16 +183,6 @@ def _load(args, intervals: int | None = None):
 
 def _models(args) -> tuple[str, ...]:
     return MODELS if args.model == "both" else (args.model,)
-
-
-def _prepare_out(out: Path) -> None:
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ProblemError("--out", str(out), f"cannot create the directory ({exc.strerror})",
-                           "command line") from None
-    if not os.access(out, os.W_OK):
-        raise ProblemError("--out", str(out), "directory is not writable", "command line")
 
 
 def _write(out: Path, summary: dict, results: dict, plot: bool) -> None:
@@ -313,7 +302,7 @@ def _convergence(args) -> int:
         levels = convergence.check_levels(_int_list(args.intervals))
     problem = _load(args)
     if args.out is not None:
-        _prepare_out(args.out)
+        prepare_directory(args.out)
     models = _models(args)
     studies = [convergence.study(problem, m, levels, chained=not args.cold) for m in models]
     summary = {"problem": problem.name, "studies": {s.model: s.as_dict() for s in studies}}

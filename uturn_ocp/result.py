@@ -3,11 +3,13 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from .problem import ProblemError
 from .vehicles import WHEELS
 
 METRICS = ("success", "status", "message", "final_time", "effective_radius", "width",
@@ -104,6 +106,18 @@ class Result:
             columns = [self.trajectory[c] for c in CSV_COLUMNS]
             for row in zip(*columns):
                 writer.writerow(f"{v:.10g}" for v in row)
+
+
+def prepare_directory(out: Path) -> None:
+    """Create the output directory ``out`` (and parents); a ProblemError for ``--out`` if it
+    cannot be created or written."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ProblemError("--out", str(out), f"cannot create the directory ({exc.strerror})",
+                           "command line") from None
+    if not os.access(out, os.W_OK):
+        raise ProblemError("--out", str(out), "directory is not writable", "command line")
 
 
 def radius_ratio(results: dict) -> float | None:

@@ -37,7 +37,7 @@ import numpy as np
 
 from . import loader, solver
 from .problem import Problem, ProblemError
-from .result import Result
+from .result import Result, prepare_directory
 
 CSV_NAME, JSON_NAME, WARM_DIR = "sweep.csv", "sweep.json", "warm"
 RESULT_COLUMNS = ("model", "success", "status", "message", "effective_radius", "width",
@@ -464,7 +464,8 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = solver.MODE
         pool = executor(workers, scheduler)
         segments = segments or max(1, math.ceil(pool.workers / len(models)))
         if out is not None:
-            _prepare(out)
+            prepare_directory(out)
+            (out / WARM_DIR).mkdir(exist_ok=True)
             definition = _definition(base, axes, models, intervals, starts, source, segments,
                                      out / JSON_NAME if resume else None)
             segments = definition["segments"]
@@ -573,16 +574,6 @@ def _bar(total: int, progress: bool | None):
     enabled = sys.stderr.isatty() if progress is None else progress
     return tqdm(total=total, disable=not enabled, file=sys.stderr, unit="solve",
                 desc="sweep", dynamic_ncols=True)
-
-
-def _prepare(out: Path) -> None:
-    try:
-        (out / WARM_DIR).mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ProblemError("--out", str(out), f"cannot create the directory ({exc.strerror})",
-                           "command line") from None
-    if not os.access(out, os.W_OK):
-        raise ProblemError("--out", str(out), "directory is not writable", "command line")
 
 
 def _definition(base, axes, models, intervals, starts, source, segments,
