@@ -116,12 +116,12 @@ def study(problem: Problem, model: str, levels=LEVELS, chained: bool = True) -> 
     for N in levels:
         initial = None
         if chained and previous is not None and previous.success:
-            prev_tr = solver.built(problem, model, previous.intervals).transcription
+            prev_tr = solver.transcription(problem, model, previous.intervals)
             initial = mesh.interpolator(mesh.Polynomial.of_result(prev_tr, previous))
         result = solver.solve_robust(problem, model, N, initial=initial)
         error = math.nan
         if result.success:
-            tr = solver.built(problem, model, N).transcription
+            tr = solver.transcription(problem, model, N)
             error = float(mesh.error_estimate(tr, result.warm["w"], result.warm["P"]).max())
         rows.append(Level(N, result.success, result.status, result.final_time,
                           result.effective_radius, result.iterations, result.solve_time,

@@ -200,7 +200,7 @@ def refine(problem: Problem, model: str, tol: float | None = None,
             history.append(RefineStep(N, math.nan, math.nan, math.nan, result.iterations,
                                       result.solve_time, False))
             break
-        tr = solver.built(problem, model, N).transcription
+        tr = solver.transcription(problem, model, N)
         errors = error_estimate(tr, result.warm["w"], result.warm["P"])
         history.append(RefineStep(N, float(errors.max()), result.final_time,
                                   result.effective_radius, result.iterations,

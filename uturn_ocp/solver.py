@@ -115,6 +115,11 @@ def built(problem: Problem, model: str, intervals: int | None = None,
     return _build(Structure.of(problem, model, intervals), options)
 
 
+def transcription(problem: Problem, model: str, intervals: int | None = None) -> Transcription:
+    """The (cached) NLP of this problem's structure, without building an IPOPT solver."""
+    return _transcription(Structure.of(problem, model, intervals))[0]
+
+
 def steady_guess(problem: Problem, model: str) -> tuple[steady_state.SteadyState, Guess]:
     ss = steady_state.numerical(problem, model)
     if ss.success and math.isfinite(ss.radius) and ss.ay > 0:
@@ -180,7 +185,7 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     """
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
-    tr = built(problem, model, intervals).transcription
+    tr = transcription(problem, model, intervals)
     warm = _can_warm(warm_start, tr)
     kind = kind or ("warm" if warm else "cold")
     if kind not in OPTION_SETS:

@@ -72,7 +72,7 @@ def _optimum_of(problem: Problem, model: str, intervals: int | None, changes: di
     result = solver.solve_robust(alt, model, intervals)
     if not result.success:
         return None
-    tr = solver.built(alt, model, intervals).transcription
+    tr = solver.transcription(alt, model, intervals)
     return mesh.interpolator(mesh.Polynomial.of_result(tr, result))
 
 
@@ -101,7 +101,7 @@ def start_point(name: str, problem: Problem, model: str, intervals: int | None =
     if name.startswith("compress_"):
         if default is None or not default.success:
             return None
-        tr = solver.built(problem, model, intervals).transcription
+        tr = solver.transcription(problem, model, intervals)
         return _compressed(tr, default, float(name.split("_")[1]))
     if name.startswith("radius_"):
         return _circle(problem, model, factor=float(name.split("_")[1]))
@@ -128,7 +128,7 @@ def solve_starts(problem: Problem, model: str = "four_wheel", starts: int = 3,
     distinct optima (``DISTINCT_TOL``)."""
     if not isinstance(starts, (int, np.integer)) or not 1 <= starts <= MAX_STARTS:
         raise ValueError(f"starts must be an integer in 1..{MAX_STARTS}, got {starts!r}")
-    tr = solver.built(problem, model, intervals).transcription
+    tr = solver.transcription(problem, model, intervals)
     runs, results, total_time = [], [], 0.0
     default = None
     for name in STARTS[:starts]:

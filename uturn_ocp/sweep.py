@@ -168,7 +168,7 @@ def solve_point(problem: Problem, model: str, intervals: int | None,
     if starts > 1:
         from . import starts as multistart
         guarded = multistart.solve_starts(problem, model, starts, intervals)
-        tr = solver.built(problem, model, intervals).transcription
+        tr = solver.transcription(problem, model, intervals)
         J = [multistart.objective(tr, r.warm["w"], r.warm["P"]) if r.success else math.inf
              for r in (result, guarded)]
         if J[1] < J[0] - 1e-9 * abs(J[0]):
