@@ -207,30 +207,28 @@ class Transcription:
         interval boundaries t_mesh (N+1,) [s] and the steer rate held on each interval
         U_mesh (N,) [rad/s] (the control is piecewise constant).
         """
-        s, idx = self.structure, self.index
-        sx, su, sz = self._state_scale(P), self._ocp(P, "delta_rate_max"), self._ocp(P, "s_ay")
-        T = float(w[idx["T"]][0]) * self._ocp(P, "s_T")
-        t_mesh, t_colloc = self.node_times(P, T)
-        t, X, U, Z, is_colloc = [0.0], [w[idx["X"][0]] * sx], [w[idx["U"][0]][0] * su], [np.nan], [False]
-        for k in range(s.intervals):
-            for j in range(s.degree):
+        n = self.nodes(w, P)
+        N = self.structure.intervals
+        t_mesh, t_colloc = self.node_times(P, n["T"])
+        t, X, U, Z, is_colloc = [0.0], [n["X"][0]], [n["U"][0]], [np.nan], [False]
+        for k in range(N):
+            for j in range(self.structure.degree):
                 t.append(t_colloc[k, j])
-                X.append(w[idx["Xc"][k, j]] * sx)
-                U.append(w[idx["U"][k]][0] * su)
-                Z.append(w[idx["Z"][k, j]][0] * sz)
+                X.append(n["Xc"][k, j])
+                U.append(n["U"][k])
+                Z.append(n["Z"][k, j])
                 is_colloc.append(True)
             if self.colloc.tau[-1] < 1.0:
                 t.append(t_mesh[k + 1])
-                X.append(w[idx["X"][k + 1]] * sx)
-                U.append(w[idx["U"][min(k + 1, s.intervals - 1)]][0] * su)
+                X.append(n["X"][k + 1])
+                U.append(n["U"][min(k + 1, N - 1)])
                 Z.append(np.nan)
                 is_colloc.append(False)
         out = {"t": np.array(t), "X": np.array(X), "U": np.array(U), "Z": np.array(Z),
-               "is_colloc": np.array(is_colloc), "T": T,
-               "t_mesh": t_mesh,
-               "U_mesh": w[idx["U"][:, 0]] * su}
-        if "W" in idx:
-            out["W"] = float(w[idx["W"]][0]) * self._ocp(P, "s_W")
+               "is_colloc": np.array(is_colloc), "T": n["T"], "t_mesh": t_mesh,
+               "U_mesh": n["U"]}
+        if "W" in n:
+            out["W"] = n["W"]
         return out
 
 
