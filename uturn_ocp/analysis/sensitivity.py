@@ -63,6 +63,14 @@ MESH_JUMP = 1e-3
 largest interval is a jump (an interval moved between road pieces), not a derivative [-]."""
 STEP = 1e-6
 """Relative step of the central differences of the YAML -> P map [-]."""
+BOUND_RELAX = 1e-8
+"""IPOPT's ``bound_relax_factor`` (its default, not a user option): IPOPT relaxes every
+inequality row's bounds by this times max(1, |bound|) and solves its barrier problem on the
+relaxed bounds, so a row's slack, and with it |lam|/slack, is measured from there [-]."""
+LOW_RANK_MAX = 64
+"""Most weakly active rows and bounds for which the degeneracy check reuses the barrier
+factorization (the Woodbury identity, one column per row); above, each check factorizes its
+own K (cheaper: CasADi converts every dense column between numpy and DM) [-]."""
 REGULARISATION = 1e-12
 """-delta on the multiplier block of the KKT matrix (IPOPT's delta_c): keeps it regular where
 the active rows are linearly dependent [-]."""
@@ -154,7 +162,9 @@ class _Point:
         F = tr.kkt_functions
         g = np.asarray(F["g"](w, P)).ravel()
         equality = tr.lbg == tr.ubg
-        slack_g = np.where(lam_g >= 0, tr.ubg - g, g - tr.lbg)
+        bound = np.where(lam_g >= 0, tr.ubg, tr.lbg)
+        slack_g = (np.where(lam_g >= 0, tr.ubg - g, g - tr.lbg)
+                   + BOUND_RELAX * np.maximum(1.0, np.abs(bound)))
         slack_x = np.where(lam_x >= 0, tr.ubw - w, w - tr.lbw)
         return cls(H=F["hess_L"](w, P, lam_g), J=F["jac_g"](w, P),
                    sigma_g=np.where(equality, 0.0, _ratio(lam_g, slack_g)),
@@ -164,55 +174,128 @@ class _Point:
     def weakly_active(self) -> int:
         return int(np.sum(_weak(self.sigma_g)) + np.sum(_weak(self.sigma_x) & ~self.fixed))
 
-    def solve(self, treatment: str, rhs: np.ndarray,
-              orders="all") -> tuple[np.ndarray, np.ndarray, float, dict]:
-        """(z_w, z_lam over all rows, relative residual, {order: seconds}) of the adjoint
-        K z = [rhs; 0] (``orders``: :func:`linear_solve`).
-
-        Rows with |lam|/slack above SIGMA_ACTIVE (and fixed or such bounds) are active
-        equality rows; the other inequalities enter H as J' diag(sigma) J and the other bounds
-        as sigma on the diagonal, sigma = |lam|/slack (``barrier``), with the weakly active
-        ones' sigma times WEAK_FACTOR (``stiff``: nearly active) or divided by it (``soft``:
-        nearly inactive)."""
-        factor = {"barrier": 1.0, "stiff": WEAK_FACTOR, "soft": 1.0 / WEAK_FACTOR}[treatment]
-        rows = np.flatnonzero(self.equality | (self.sigma_g > SIGMA_ACTIVE))
-        cond = np.flatnonzero(~self.equality & (self.sigma_g <= SIGMA_ACTIVE))
-        sig_g = np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
+    def _partition(self) -> dict:
+        """The rows and bounds by their role: ``rows`` (equalities and active inequalities),
+        ``cond`` (the other inequalities, condensed), ``bounds`` (fixed and active bounds),
+        ``sig_x`` (the other bounds' sigma), ``weak_g``/``weak_x`` (the weakly active
+        condensed rows and bounds)."""
         strong_x = self.fixed | (self.sigma_x > SIGMA_ACTIVE)
-        bounds = np.flatnonzero(strong_x)
         sig_x = np.where(strong_x, 0.0, self.sigma_x)
-        sig_x = np.where(_weak(sig_x), factor, 1.0) * sig_x
-        nw, ng = self.H.size1(), self.J.size1()
+        cond = np.flatnonzero(~self.equality & (self.sigma_g <= SIGMA_ACTIVE))
+        return {"rows": np.flatnonzero(self.equality | (self.sigma_g > SIGMA_ACTIVE)),
+                "cond": cond, "bounds": np.flatnonzero(strong_x), "sig_x": sig_x,
+                "weak_g": cond[_weak(self.sigma_g[cond])],
+                "weak_x": np.flatnonzero(_weak(sig_x))}
+
+    def matrix(self, factor: float = 1.0) -> ca.DM:
+        """K with the weakly active rows' and bounds' sigma times ``factor``: active rows
+        and bounds as equality rows, the other inequalities as J' diag(sigma) J in H, the
+        other bounds as sigma on its diagonal, -REGULARISATION on the multiplier block."""
+        part = self._partition()
+        rows, cond, bounds = part["rows"], part["cond"], part["bounds"]
+        sig_g = np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
+        sig_x = np.where(_weak(part["sig_x"]), factor, 1.0) * part["sig_x"]
+        nw = self.H.size1()
         Jc = self.J[cond.tolist(), :]
         H = self.H + ca.diag(ca.DM(sig_x)) + ca.mtimes([Jc.T, ca.diag(ca.DM(sig_g[cond])), Jc])
         E = ca.DM(ca.Sparsity.triplet(len(bounds), nw, list(range(len(bounds))),
                                       bounds.tolist()), 1.0)
         A = ca.vertcat(self.J[rows.tolist(), :], E)
-        m = A.size1()
-        K = ca.blockcat([[H, A.T], [A, -REGULARISATION * ca.DM.eye(m)]])
-        b = np.vstack([rhs, np.zeros((m, rhs.shape[1]))])
-        Z, residual, seconds = linear_solve(K, b, orders)
+        return ca.blockcat([[H, A.T], [A, -REGULARISATION * ca.DM.eye(A.size1())]])
+
+    def solve(self, rhs: np.ndarray, orders="all") -> tuple[dict, dict]:
+        """({treatment: (z_w, z_lam over all rows, relative residual)}, {order: seconds}) of
+        the adjoint K z = [rhs; 0] for the three treatments of the weakly active set:
+        ``barrier`` (sigma = |lam|/slack), ``stiff`` (the weakly active rows' and bounds'
+        sigma times WEAK_FACTOR: nearly active) and ``soft`` (divided by it: nearly
+        inactive). A check treatment's K is the barrier K plus U diag((f - 1) sigma) U'
+        (:meth:`_weak_columns`). With at most LOW_RANK_MAX weakly active rows and bounds, one
+        factorization serves all three (:func:`woodbury` from K^-1 [rhs, U]); with more, or
+        where the update's residual in its own K is not below RESIDUAL_TOL, a check
+        factorizes its own K (``orders``: :func:`linear_solve`)."""
+        part = self._partition()
+        nw, m, c = self.H.size1(), len(part["rows"]) + len(part["bounds"]), rhs.shape[1]
+        shared = len(part["weak_g"]) + len(part["weak_x"]) <= LOW_RANK_MAX
+        U, sigma = self._weak_columns(part) if shared else (np.zeros((nw, 0)), np.zeros(0))
+        K = self.matrix()
+        b = np.vstack([np.column_stack([rhs, U]), np.zeros((m, c + U.shape[1]))])
+        X, _, seconds = linear_solve(K, b, orders)
+        b, Y, YU = b[:, :c], X[:, :c], X[:, c:]
+
+        def updated(factor):  # Z -> K_t Z: the barrier K plus the low-rank term
+            def apply(Z):
+                KZ = np.asarray(ca.mtimes(K, ca.DM(Z)))
+                KZ[:nw] += U @ ((factor - 1.0) * sigma[:, None] * (U.T @ Z[:nw]))
+                return KZ
+            return apply
+
+        out = {"barrier": self._adjoint(Y, b, updated(1.0), 1.0, part)}
+        for treatment, factor in (("stiff", WEAK_FACTOR), ("soft", 1.0 / WEAK_FACTOR)):
+            z = None
+            if shared:
+                Y_t = woodbury(Y, YU, U, (factor - 1.0) * sigma)
+                z = self._adjoint(Y_t, b, updated(factor), factor, part)
+            if z is None or not z[2] <= RESIDUAL_TOL:
+                K_t = self.matrix(factor)
+                Y_t, _, _ = linear_solve(K_t, b, orders if orders != "all" else tuple(ORDERS))
+                z = self._adjoint(Y_t, b, lambda Z: np.asarray(ca.mtimes(K_t, ca.DM(Z))),
+                                  factor, part)
+            out[treatment] = z
+        return out, seconds
+
+    def _weak_columns(self, part: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(U, sigma): the weakly active condensed rows' Jacobian rows and the weakly active
+        bounds' unit vectors as the columns of U (nw x k), and their |lam|/slack."""
+        weak_g, weak_x = part["weak_g"], part["weak_x"]
+        U = np.zeros((self.H.size1(), len(weak_g) + len(weak_x)))
+        U[:, :len(weak_g)] = np.asarray(ca.densify(self.J[weak_g.tolist(), :])).T
+        U[weak_x, len(weak_g) + np.arange(len(weak_x))] = 1.0
+        return U, np.concatenate([self.sigma_g[weak_g], part["sig_x"][weak_x]])
+
+    def _adjoint(self, Z: np.ndarray, b: np.ndarray, apply, factor: float,
+                 part: dict) -> tuple[np.ndarray, np.ndarray, float]:
+        """(z_w, z_lam over all rows, relative residual of K Z = b, ``apply``: Z -> K Z)
+        from a solution Z."""
+        residual = (float(np.max(np.abs(b - apply(Z))) / max(np.max(np.abs(b)), 1e-300))
+                    if np.all(np.isfinite(Z)) else math.inf)
+        nw, rows, cond = self.H.size1(), part["rows"], part["cond"]
         z_w = Z[:nw]
-        z_lam = np.zeros((ng, rhs.shape[1]))
+        z_lam = np.zeros((self.J.size1(), Z.shape[1]))
         z_lam[rows] = Z[nw:nw + len(rows)]
         # a condensed row's multiplier follows its slack: d lam = sigma d g
+        sig_g = np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
+        Jc = self.J[cond.tolist(), :]
         z_lam[cond] = sig_g[cond, None] * np.asarray(ca.mtimes(Jc, ca.DM(z_w)))
-        return z_w, z_lam, residual, seconds
+        return z_w, z_lam, residual
+
+
+def woodbury(Y: np.ndarray, YU: np.ndarray, U: np.ndarray, delta: np.ndarray) -> np.ndarray:
+    """(K + [U; 0] diag(delta) [U; 0]')^-1 b from Y = K^-1 b and YU = K^-1 [U; 0] (its first
+    nw rows: only the w block of U is non-zero), by the Woodbury identity; nan where the
+    capacitance matrix diag(1/delta) + U' YU is singular."""
+    if not len(delta):
+        return Y
+    capacitance = np.diag(1.0 / delta) + U.T @ YU[:U.shape[0]]
+    try:
+        return Y - YU @ np.linalg.solve(capacitance, U.T @ Y[:U.shape[0]])
+    except np.linalg.LinAlgError:
+        return np.full_like(Y, np.nan)
 
 
 def linear_solve(K: ca.DM, b: np.ndarray, orders: tuple = ("band", "amd"),
                  refinements: int = 2) -> tuple[np.ndarray, float, dict]:
     """(x, relative residual; nan and inf where K is singular, {order: seconds, inf where it
-    did not reach RESIDUAL_TOL}) of K x = b for
-    the sparse, symmetric indefinite KKT matrix K: sparse LU with partial pivoting (CSparse)
-    on K permuted by the first of ``orders`` (:data:`ORDERS`), with up to ``refinements``
-    steps of iterative refinement while the relative residual is above SOLVE_TOL (each step
-    factorizes again: CasADi's Linsol does on every solve); the next order where the
-    residual is not below RESIDUAL_TOL, or every order when ``orders`` says ``all`` (to time
-    them). Measured (docs/sensitivities.md): CasADi's MUMPS Linsol returns wrong solutions
-    from N = 80 on, and in the natural order the LU fills in (2-17 s)."""
+    did not reach RESIDUAL_TOL}) of K x = b for the sparse, symmetric indefinite KKT matrix
+    K: sparse LU with partial pivoting (CSparse) on K permuted by the first of ``orders``
+    (:data:`ORDERS`), with up to ``refinements`` steps of iterative refinement while the
+    relative residual is above SOLVE_TOL (each step factorizes again: CasADi's Linsol does
+    on every solve); the next order where the residual is not below RESIDUAL_TOL. With
+    ``orders`` ``all`` (to time them), every order in turn until one reaches SOLVE_TOL. Measured (docs/sensitivities.md): CasADi's MUMPS Linsol
+    returns wrong solutions from N = 80 on, and in the natural order the LU fills in
+    (2-17 s)."""
+    timing = orders == "all"
     best, seconds = None, {}
-    for name in (tuple(ORDERS) if orders == "all" else orders):
+    for name in (tuple(ORDERS) if timing else orders):
         began = time.perf_counter()
         attempt = _Lu(K, b, ORDERS[name](K.sparsity()))
         for _ in range(refinements):
@@ -223,7 +306,9 @@ def linear_solve(K: ca.DM, b: np.ndarray, orders: tuple = ("band", "amd"),
                          else math.inf)
         if best is None or attempt.residual < best.residual:
             best = attempt
-        if best.residual <= RESIDUAL_TOL and orders != "all":
+        if timing and attempt.residual <= SOLVE_TOL:
+            break
+        if not timing and best.residual <= RESIDUAL_TOL:
             break
     return best.solution(), best.residual, seconds
 
@@ -238,15 +323,15 @@ _PREFERRED: dict = {}
 
 
 def _orders_for(tr) -> tuple | str:
-    """The orders to try for a transcription: all of them the first time (timed, the fastest
-    that met RESIDUAL_TOL remembered), then the remembered one first."""
+    """The orders to try for a transcription: the first time ``all`` (timed, the fastest that
+    met RESIDUAL_TOL remembered), then the remembered one first."""
     first = _PREFERRED.get(id(tr))
     if first is None:
         return "all"
     return (first,) + tuple(n for n in ORDERS if n != first)
 
 
-SOLVE_TOL = 1e-10
+SOLVE_TOL = 1e-9
 """Relative residual at which a KKT solve needs no other order or refinement [-]."""
 
 
@@ -259,7 +344,7 @@ class _Lu:
         self.b = b[perm]
         self.solver = ca.Linsol("kkt", "csparse", self.K.sparsity())
         try:
-            self.x = np.asarray(self.solver.solve(self.K, ca.DM(self.b)))
+            self.x = self._solve(self.b)
         except RuntimeError:  # CSparse: structurally or numerically singular
             self.x, self.residual = np.full(b.shape, np.nan), math.inf
             return
@@ -269,8 +354,11 @@ class _Lu:
         self.r = self.b - np.asarray(ca.mtimes(self.K, ca.DM(self.x)))
         self.residual = float(np.max(np.abs(self.r)) / max(np.max(np.abs(self.b)), 1e-300))
 
+    def _solve(self, b: np.ndarray) -> np.ndarray:
+        return np.asarray(self.solver.solve(self.K, ca.DM(b)))
+
     def refine(self) -> None:
-        self.x = self.x + np.asarray(self.solver.solve(self.K, ca.DM(self.r)))
+        self.x = self.x + self._solve(self.r)
         self._measure()
 
     def solution(self) -> np.ndarray:
@@ -341,10 +429,10 @@ def parameter_derivatives(solution: Solution, functionals: dict) -> dict:
     rhs = np.column_stack([g for g, _ in grads] + [df_w])
     direct = np.vstack([p for _, p in grads] + [df_P])
     out, residual = {"point": point}, {}
-    for treatment in ("barrier", "stiff", "soft"):
-        z_w, z_lam, residual[treatment], seconds = point.solve(treatment, rhs, _orders_for(tr))
-        if id(tr) not in _PREFERRED and residual[treatment] <= RESIDUAL_TOL:
-            _PREFERRED[id(tr)] = min(seconds, key=seconds.get)
+    solved, seconds = point.solve(rhs, _orders_for(tr))
+    if id(tr) not in _PREFERRED and solved["barrier"][2] <= RESIDUAL_TOL:
+        _PREFERRED[id(tr)] = min(seconds, key=seconds.get)
+    for treatment, (z_w, z_lam, residual[treatment]) in solved.items():
         cross = np.column_stack([np.asarray(F["cross"](w, P, solution.lam_g, z_w[:, c],
                                                        z_lam[:, c])).ravel()
                                  for c in range(rhs.shape[1])])
@@ -525,8 +613,9 @@ def _smoothness_note(tr) -> str | None:
     if tyre.twice_differentiable:
         return None
     return (f"the {tyre.law_kind} tyre law's curvature jumps at saturation: where tyres cross "
-            "it the derivatives are approximate (measured 0.1-5 % off on the bundled "
-            "Dugoff problem, docs/sensitivities.md)")
+            "it the derivatives are approximate (on the bundled Dugoff problem measured "
+            "within 0.02 % for elasticities above 0.03, up to 0.1 % below, "
+            "docs/sensitivities.md)")
 
 
 def _branch_note(solution: Solution) -> str | None:
