@@ -34,6 +34,7 @@ import numpy as np
 from ..config.errors import ProblemError
 from ..config.loader import override
 from ..config.schema import Problem, unit_of, value_at
+from ..solve import nlp
 from ..solve.nlp import Solution
 from ..transcription import Structure
 
@@ -158,15 +159,17 @@ class _Point:
     fixed: np.ndarray
 
     @classmethod
-    def at(cls, tr, w, P, lam_g, lam_x) -> "_Point":
-        F = tr.kkt_functions
-        g = np.asarray(F["g"](w, P)).ravel()
+    def at(cls, tr, w, P, lam_g, lam_x, solver_functions: dict) -> "_Point":
+        """The KKT pieces at (w, P, lam): the Hessian and the Jacobian from the solver's own
+        Functions where ``solver_functions`` has them (``solve.nlp.derivative_functions``:
+        nothing to build), else from ``tr.kkt_functions``."""
+        H, J, g = _derivatives(tr, w, P, lam_g, solver_functions)
         equality = tr.lbg == tr.ubg
         bound = np.where(lam_g >= 0, tr.ubg, tr.lbg)
         slack_g = (np.where(lam_g >= 0, tr.ubg - g, g - tr.lbg)
                    + BOUND_RELAX * np.maximum(1.0, np.abs(bound)))
         slack_x = np.where(lam_x >= 0, tr.ubw - w, w - tr.lbw)
-        return cls(H=F["hess_L"](w, P, lam_g), J=F["jac_g"](w, P),
+        return cls(H=H, J=J,
                    sigma_g=np.where(equality, 0.0, _ratio(lam_g, slack_g)),
                    sigma_x=_ratio(lam_x, slack_x), equality=equality,
                    fixed=tr.lbw == tr.ubw)
@@ -218,13 +221,14 @@ class _Point:
         shared = len(part["weak_g"]) + len(part["weak_x"]) <= LOW_RANK_MAX
         U, sigma = self._weak_columns(part) if shared else (np.zeros((nw, 0)), np.zeros(0))
         K = self.matrix()
+        K_times = Product(K)
         b = np.vstack([np.column_stack([rhs, U]), np.zeros((m, c + U.shape[1]))])
         X, _, seconds = linear_solve(K, b, orders)
         b, Y, YU = b[:, :c], X[:, :c], X[:, c:]
 
         def updated(factor):  # Z -> K_t Z: the barrier K plus the low-rank term
             def apply(Z):
-                KZ = np.asarray(ca.mtimes(K, ca.DM(Z)))
+                KZ = K_times(Z)
                 KZ[:nw] += U @ ((factor - 1.0) * sigma[:, None] * (U.T @ Z[:nw]))
                 return KZ
             return apply
@@ -237,8 +241,10 @@ class _Point:
                 z = self._adjoint(Y_t, b, updated(factor), factor, part)
             if z is None or not z[2] <= RESIDUAL_TOL:
                 K_t = self.matrix(factor)
-                Y_t, _, _ = linear_solve(K_t, b, orders if orders != "all" else tuple(ORDERS))
-                z = self._adjoint(Y_t, b, lambda Z: np.asarray(ca.mtimes(K_t, ca.DM(Z))),
+                # a check estimates the spread: RESIDUAL_TOL is accurate enough for it
+                Y_t, _, _ = linear_solve(K_t, b, orders if orders != "all" else tuple(ORDERS),
+                                         target=RESIDUAL_TOL)
+                z = self._adjoint(Y_t, b, Product(K_t),
                                   factor, part)
             out[treatment] = z
         return out, seconds
@@ -269,6 +275,17 @@ class _Point:
         return z_w, z_lam, residual
 
 
+def _derivatives(tr, w, P, lam_g, solver_functions: dict) -> tuple[ca.DM, ca.DM, np.ndarray]:
+    """(H, J, g): the Hessian of the Lagrangian in w (both triangles), the constraint
+    Jacobian and the constraints at (w, P, lam_g)."""
+    if "hess_lag" in solver_functions and "jac_g" in solver_functions:
+        g, J = solver_functions["jac_g"](w, P)
+        upper = solver_functions["hess_lag"](w, P, 1.0, lam_g)
+        return upper + ca.triu(upper, False).T, J, np.asarray(g).ravel()
+    F = tr.kkt_functions
+    return F["hess_L"](w, P, lam_g), F["jac_g"](w, P), np.asarray(F["g"](w, P)).ravel()
+
+
 def woodbury(Y: np.ndarray, YU: np.ndarray, U: np.ndarray, delta: np.ndarray) -> np.ndarray:
     """(K + [U; 0] diag(delta) [U; 0]')^-1 b from Y = K^-1 b and YU = K^-1 [U; 0] (its first
     nw rows: only the w block of U is non-zero), by the Woodbury identity; nan where the
@@ -283,41 +300,54 @@ def woodbury(Y: np.ndarray, YU: np.ndarray, U: np.ndarray, delta: np.ndarray) ->
 
 
 def linear_solve(K: ca.DM, b: np.ndarray, orders: tuple = ("band", "amd"),
-                 refinements: int = 2) -> tuple[np.ndarray, float, dict]:
+                 refinements: int = 4, target: float = None) -> tuple[np.ndarray, float, dict]:
     """(x, relative residual; nan and inf where K is singular, {order: seconds, inf where it
     did not reach RESIDUAL_TOL}) of K x = b for the sparse, symmetric indefinite KKT matrix
-    K: sparse LU with partial pivoting (CSparse) on K permuted by the first of ``orders``
-    (:data:`ORDERS`), with up to ``refinements`` steps of iterative refinement while the
-    relative residual is above SOLVE_TOL (each step factorizes again: CasADi's Linsol does
-    on every solve); the next order where the residual is not below RESIDUAL_TOL. With
-    ``orders`` ``all`` (to time them), every order in turn until one reaches SOLVE_TOL. Measured (docs/sensitivities.md): CasADi's MUMPS Linsol
-    returns wrong solutions from N = 80 on, and in the natural order the LU fills in
-    (2-17 s)."""
+    K (:class:`_Lu`: sparse LU with partial pivoting, CSparse, in the first of ``orders``,
+    :data:`ORDERS`), with up to ``refinements`` steps of iterative refinement while the
+    relative residual is above ``target`` (SOLVE_TOL; each step factorizes again: CasADi's
+    Linsol does on every solve); the next order where the residual is not below
+    RESIDUAL_TOL. With ``orders`` ``all`` (to time them), every order in turn until one
+    reaches the target. Measured (docs/sensitivities.md): CasADi's MUMPS Linsol returns
+    wrong solutions from N = 80 on, and in the natural order the LU fills in (2-17 s)."""
+    target = SOLVE_TOL if target is None else target
     timing = orders == "all"
     best, seconds = None, {}
     for name in (tuple(ORDERS) if timing else orders):
         began = time.perf_counter()
-        attempt = _Lu(K, b, ORDERS[name](K.sparsity()))
+        attempt = _Lu(K, b, ORDERS[name])
         for _ in range(refinements):
-            if not (math.isfinite(attempt.residual) and attempt.residual > SOLVE_TOL):
+            if not (math.isfinite(attempt.residual) and attempt.residual > target):
                 break
             attempt.refine()
         seconds[name] = (time.perf_counter() - began if attempt.residual <= RESIDUAL_TOL
                          else math.inf)
         if best is None or attempt.residual < best.residual:
             best = attempt
-        if timing and attempt.residual <= SOLVE_TOL:
+        if timing and attempt.residual <= target:
             break
         if not timing and best.residual <= RESIDUAL_TOL:
             break
     return best.solution(), best.residual, seconds
 
 
-ORDERS = {"band": lambda sparsity: band_order(sparsity),
-          "amd": lambda sparsity: np.array(sparsity.amd(), dtype=int)}
+ORDERS = {"band": lambda sparsity: _remembered("band", sparsity, band_order),
+          "amd": lambda sparsity: _remembered(
+              "amd", sparsity, lambda sp: np.array(sp.amd(), dtype=int))}
 """Orderings of the LU: the stage-wise band (fastest on the free-speed problems, 3-27 times
-faster than minimum degree, which also lost accuracy there) and approximate minimum degree
-(faster on the NVF U-turn four-wheel model, where the band order needs a refinement step)."""
+faster than minimum degree, which also lost accuracy there) and approximate minimum degree."""
+_ORDER_CACHE: dict = {}
+"""(order, pattern) -> permutation: the derivative and the checks of one solution (and the
+solutions of one NLP structure) share a pattern."""
+
+
+def _remembered(name: str, sparsity: ca.Sparsity, order) -> np.ndarray:
+    key = (name, sparsity.size1(), sparsity.nnz(), sparsity.hash())
+    if key not in _ORDER_CACHE:
+        if len(_ORDER_CACHE) >= 32:
+            _ORDER_CACHE.clear()
+        _ORDER_CACHE[key] = order(sparsity)
+    return _ORDER_CACHE[key]
 _PREFERRED: dict = {}
 """id(transcription) -> the order that was fastest on its first KKT system."""
 
@@ -336,40 +366,93 @@ SOLVE_TOL = 1e-9
 
 
 class _Lu:
-    """One CSparse LU solve of K x = b in the order ``perm``, and its refinement steps."""
+    """One solve of K x = b and its refinement steps: CSparse LU of K0, K without its dense
+    rows and columns (the free horizon T couples every interval; without it the LU of the
+    band is 5-10 times cheaper), in the order ``order(K0)``, and the Schur complement
+    S = K_dd - C' K0^-1 C of the dense block (C = K[rest, dense]):
+    x_d = S^-1 (b_d - C' K0^-1 b_r), x_r = K0^-1 b_r - K0^-1 C x_d."""
 
-    def __init__(self, K: ca.DM, b: np.ndarray, perm: np.ndarray):
-        self.perm = perm
-        self.K = K[perm.tolist(), perm.tolist()]
-        self.b = b[perm]
-        self.solver = ca.Linsol("kkt", "csparse", self.K.sparsity())
+    def __init__(self, K: ca.DM, b: np.ndarray, order):
+        self.K_times, self.b = Product(K), b
+        dense = _dense(self.K_times.rows, K.size1())
+        self.rest, self.dense = np.flatnonzero(~dense), np.flatnonzero(dense)
+        K0 = K[self.rest.tolist(), self.rest.tolist()] if len(self.dense) else K
+        self.perm = order(K0.sparsity())
+        self.K0 = K0[self.perm.tolist(), self.perm.tolist()]
+        self.solver = ca.Linsol("kkt", "csparse", self.K0.sparsity())
+        C = np.asarray(ca.densify(K[self.rest.tolist(), self.dense.tolist()]))
         try:
-            self.x = self._solve(self.b)
+            both = self._rest_solve(np.column_stack([b[self.rest], C]))
         except RuntimeError:  # CSparse: structurally or numerically singular
+            self.x, self.residual = np.full(b.shape, np.nan), math.inf
+            return
+        c = b.shape[1]
+        self.C, self.K0C = C, both[:, c:]
+        self.S = np.asarray(ca.densify(K[self.dense.tolist(), self.dense.tolist()])) \
+            - C.T @ self.K0C
+        try:
+            self.x = self._combine(b, both[:, :c])
+        except np.linalg.LinAlgError:
             self.x, self.residual = np.full(b.shape, np.nan), math.inf
             return
         self._measure()
 
+    def _rest_solve(self, b_rest: np.ndarray) -> np.ndarray:
+        out = np.empty_like(b_rest)
+        out[self.perm] = np.asarray(self.solver.solve(self.K0, ca.DM(b_rest[self.perm])))
+        return out
+
+    def _combine(self, b: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """x from b and y = K0^-1 b_rest, through the Schur complement."""
+        x = np.empty_like(b)
+        x_d = np.linalg.solve(self.S, b[self.dense] - self.C.T @ y)
+        x[self.dense] = x_d
+        x[self.rest] = y - self.K0C @ x_d
+        return x
+
     def _measure(self) -> None:
-        self.r = self.b - np.asarray(ca.mtimes(self.K, ca.DM(self.x)))
+        self.r = self.b - self.K_times(self.x)
         self.residual = float(np.max(np.abs(self.r)) / max(np.max(np.abs(self.b)), 1e-300))
 
-    def _solve(self, b: np.ndarray) -> np.ndarray:
-        return np.asarray(self.solver.solve(self.K, ca.DM(b)))
-
     def refine(self) -> None:
-        self.x = self.x + self._solve(self.r)
+        try:
+            self.x = self.x + self._combine(self.r, self._rest_solve(self.r[self.rest]))
+        except (RuntimeError, np.linalg.LinAlgError):
+            self.residual = math.inf
+            return
         self._measure()
 
     def solution(self) -> np.ndarray:
-        out = np.empty_like(self.x)
-        out[self.perm] = self.x
-        return out
+        return self.x
+
+
+class Product:
+    """X -> K X for a sparse DM K and a dense numpy X, in numpy: CasADi's own product would
+    convert X to and from a DM, which costs more than the product here."""
+
+    def __init__(self, K: ca.DM):
+        self.rows, self.cols = (np.asarray(a, dtype=int) for a in K.sparsity().get_triplet())
+        self.values, self.n = np.asarray(K.nonzeros()), K.size1()
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.bincount(self.rows, weights=self.values * X[self.cols, c],
+                                            minlength=self.n) for c in range(X.shape[1])])
+
+
+def dense_rows(sparsity: ca.Sparsity) -> np.ndarray:
+    """The rows (and, K being symmetric, columns) with more than DENSE times the median count
+    of non-zeros."""
+    return _dense(np.asarray(sparsity.get_triplet()[0], dtype=int), sparsity.size1())
+
+
+def _dense(rows: np.ndarray, n: int) -> np.ndarray:
+    degree = np.bincount(rows, minlength=n)
+    return degree > DENSE * max(np.median(degree), 1.0)
 
 
 DENSE = 20
 """A row of K with more than this many times the median count of non-zeros is dense (the free
-horizon T couples every interval) and goes last in the band order [-]."""
+horizon T couples every interval) and is solved by its Schur complement [-]."""
 
 
 def band_order(sparsity: ca.Sparsity) -> np.ndarray:
@@ -379,8 +462,7 @@ def band_order(sparsity: ca.Sparsity) -> np.ndarray:
     few stages wide and the LU's fill stays within it."""
     n = sparsity.size1()
     rows, cols = (np.asarray(a, dtype=int) for a in sparsity.get_triplet())
-    degree = np.bincount(rows, minlength=n)
-    dense = degree > DENSE * max(np.median(degree), 1.0)
+    dense = dense_rows(sparsity)
     keep = ~dense[rows] & ~dense[cols] & (rows != cols)
     rows, cols = rows[keep], cols[keep]
     order = np.argsort(rows, kind="stable")
@@ -423,7 +505,8 @@ def parameter_derivatives(solution: Solution, functionals: dict) -> dict:
     ``point`` (the _Point)."""
     tr, w, P = solution.transcription, solution.w, solution.P
     F = tr.kkt_functions
-    point = _Point.at(tr, w, P, solution.lam_g, solution.lam_x)
+    point = _Point.at(tr, w, P, solution.lam_g, solution.lam_x, nlp.derivative_functions(
+        Structure.of(solution.problem, solution.model, tr.intervals)))
     grads = [tr.functional_gradient(weights, w, P) for weights in functionals.values()]
     df_w, df_P = (np.asarray(a).ravel() for a in F["grad_f"](w, P))
     rhs = np.column_stack([g for g, _ in grads] + [df_w])
@@ -433,9 +516,8 @@ def parameter_derivatives(solution: Solution, functionals: dict) -> dict:
     if id(tr) not in _PREFERRED and solved["barrier"][2] <= RESIDUAL_TOL:
         _PREFERRED[id(tr)] = min(seconds, key=seconds.get)
     for treatment, (z_w, z_lam, residual[treatment]) in solved.items():
-        cross = np.column_stack([np.asarray(F["cross"](w, P, solution.lam_g, z_w[:, c],
-                                                       z_lam[:, c])).ravel()
-                                 for c in range(rhs.shape[1])])
+        # one call for every column: CasADi maps a Function over horizontally repeated inputs
+        cross = np.asarray(F["cross"](w, P, solution.lam_g, z_w, z_lam))
         out[treatment] = direct - cross.T
     out["residual"] = residual
     return out

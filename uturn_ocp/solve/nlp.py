@@ -141,6 +141,14 @@ MAX_SHARED = 32
 """Structures whose derivative Functions are kept (as many as transcriptions are cached)."""
 
 
+def derivative_functions(structure: Structure) -> dict:
+    """The derivative Functions of ``structure``'s first in-memory build in this process ({}
+    before one, or for a compiled solver): ``grad_f(x, p) -> (f, df/dx)``,
+    ``jac_g(x, p) -> (g, dg/dx)``, ``hess_lag(x, p, lam_f, lam_g)`` -> the upper triangle of
+    the Hessian of lam_f f + lam_g'g in x."""
+    return dict(_DERIVATIVES.get(structure, {}))
+
+
 def forget_builds() -> None:
     """Empty the NLP caches, so the next solve builds from scratch (benchmarks)."""
     _build.cache_clear()

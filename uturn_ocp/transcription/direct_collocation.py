@@ -338,27 +338,14 @@ class Transcription:
         return gw, gP
 
     @property
-    def kkt_functions(self) -> dict:
-        """CasADi Functions of the NLP for its KKT system at a point, built once per
-        transcription: ``g(w, P)``; ``grad_f(w, P) -> (df/dw, df/dP)``; ``hess_L(w, P, lam_g)``,
-        the Hessian in w of L = f + lam_g'g (both triangles); ``jac_g(w, P)``;
-        ``grad_L_P(w, P, lam_g)`` = dL/dP; ``cross(w, P, lam_g, dw, dlam)`` =
-        d/dP (dw' dL/dw + dlam' g), the mixed second derivatives applied to a direction."""
+    def kkt_functions(self) -> "KktFunctions":
+        """CasADi Functions of the NLP for its KKT system at a point, each built on first use
+        and kept with this transcription: ``g(w, P)``; ``grad_f(w, P) -> (df/dw, df/dP)``;
+        ``hess_L(w, P, lam_g)``, the Hessian in w of L = f + lam_g'g (both triangles);
+        ``jac_g(w, P)``; ``grad_L_P(w, P, lam_g)`` = dL/dP; ``cross(w, P, lam_g, dw, dlam)``
+        = d/dP (dw' dL/dw + dlam' g), the mixed second derivatives applied to a direction."""
         if "_kkt" not in self.__dict__:
-            w, P, f, g = self.nlp["x"], self.nlp["p"], self.nlp["f"], self.nlp["g"]
-            lam = ca.SX.sym("lam_g", g.numel())
-            dw, dlam = ca.SX.sym("dw", w.numel()), ca.SX.sym("dlam", g.numel())
-            L = f + ca.dot(lam, g)
-            grad_w = ca.gradient(L, w)
-            self.__dict__["_kkt"] = {
-                "g": ca.Function("g", [w, P], [g]),
-                "grad_f": ca.Function("grad_f", [w, P], [ca.gradient(f, w), ca.gradient(f, P)]),
-                "hess_L": ca.Function("hess_L", [w, P, lam], [ca.hessian(L, w)[0]]),
-                "jac_g": ca.Function("jac_g", [w, P], [ca.jacobian(g, w)]),
-                "grad_L_P": ca.Function("grad_L_P", [w, P, lam], [ca.gradient(L, P)]),
-                "cross": ca.Function("cross", [w, P, lam, dw, dlam],
-                                     [ca.gradient(ca.dot(dw, grad_w) + ca.dot(dlam, g), P)]),
-            }
+            self.__dict__["_kkt"] = KktFunctions(self.nlp)
         return self.__dict__["_kkt"]
 
     def fingerprint(self) -> str:
@@ -383,6 +370,42 @@ class Transcription:
             self.__dict__["_J"] = ca.Function("J", [self.nlp["x"], self.nlp["p"]],
                                               [self.nlp["f"]])
         return self.__dict__["_J"]
+
+
+class KktFunctions:
+    """The KKT Functions of one NLP (:meth:`Transcription.kkt_functions`), each built on its
+    first ``[name]``: building all of them costs about as much as the solver's own
+    derivatives (0.6 s on the NVF U-turn, 1.7 s on the hairpin)."""
+
+    NAMES = ("g", "grad_f", "hess_L", "jac_g", "grad_L_P", "cross")
+
+    def __init__(self, nlp: dict):
+        self.nlp, self.built = nlp, {}
+        self.lam = ca.SX.sym("lam_g", nlp["g"].numel())
+
+    def __getitem__(self, name: str) -> ca.Function:
+        if name not in self.built:
+            if name not in self.NAMES:
+                raise KeyError(name)
+            self.built[name] = self._build(name)
+        return self.built[name]
+
+    def _build(self, name: str) -> ca.Function:
+        w, P, f, g, lam = self.nlp["x"], self.nlp["p"], self.nlp["f"], self.nlp["g"], self.lam
+        L = f + ca.dot(lam, g)
+        if name == "g":
+            return ca.Function("g", [w, P], [g])
+        if name == "grad_f":
+            return ca.Function("grad_f", [w, P], [ca.gradient(f, w), ca.gradient(f, P)])
+        if name == "hess_L":
+            return ca.Function("hess_L", [w, P, lam], [ca.hessian(L, w)[0]])
+        if name == "jac_g":
+            return ca.Function("jac_g", [w, P], [ca.jacobian(g, w)])
+        if name == "grad_L_P":
+            return ca.Function("grad_L_P", [w, P, lam], [ca.gradient(L, P)])
+        dw, dlam = ca.SX.sym("dw", w.numel()), ca.SX.sym("dlam", g.numel())
+        return ca.Function("cross", [w, P, lam, dw, dlam],
+                           [ca.gradient(ca.dot(dw, ca.gradient(L, w)) + ca.dot(dlam, g), P)])
 
 
 def parameter_layout(ocp: Ocp, intervals: int) -> Layout:
