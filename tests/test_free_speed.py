@@ -338,6 +338,40 @@ def test_with_the_wheels_footprint_every_tyre_stays_on_the_road():
 
 
 @pytest.mark.slow
+def test_a_free_speed_sweep_writes_its_states_figure_and_time_ratio(tmp_path, capsys):
+    """`sweep --out --plot` on a free-speed problem: every point's state is saved (the road
+    is not part of it), the figure is of T, the summary has the four-wheel/bicycle time ratio
+    and no radius, and `--resume` of the finished sweep solves nothing again."""
+    import json
+    out = tmp_path / "sweep"
+    argv = ["sweep", str(SKIDPAD), "--param", "vehicle.mass=380:420:2", "-N", "10",
+            "--workers", "1", "--out", str(out)]
+    assert cli.main(argv + ["--plot"]) == 0, capsys.readouterr().err
+    assert (out / "sweep_time.png").stat().st_size > 10_000
+    summary = json.loads((out / "sweep.json").read_text())["summary"]
+    assert summary["radius_ratio_min"] is None
+    times = {m: (v["final_time_min"], v["final_time_max"]) for m, v in summary["models"].items()}
+    assert summary["time_ratio_min"] == pytest.approx(
+        times["four_wheel_free"][0] / times["bicycle_free"][0], rel=1e-9)
+    assert summary["time_ratio_min"] > 1.0
+    capsys.readouterr()
+    assert cli.main(argv + ["--resume"]) == 0, capsys.readouterr().err
+    assert "0 failed" in capsys.readouterr().out
+
+
+@pytest.mark.slow
+def test_a_mesh_independent_time_is_reported_as_such(capsys):
+    """The skidpad's periodic optimum is the steady circle on every mesh: the convergence
+    table says so instead of an order read from the solver's round-off, and prints no R_eff
+    row (the manoeuvre has none)."""
+    assert cli.main(["convergence", str(SKIDPAD), "--intervals", "10,20,40",
+                     "--model", "bicycle_free"]) == 0
+    text = capsys.readouterr().out
+    assert "T: the same on every mesh" in text
+    assert "R_eff:" not in text and "note:" not in text
+
+
+@pytest.mark.slow
 def test_convergence_and_sweep_run_on_a_free_speed_problem(tmp_path, capsys):
     """The skidpad's steady circle is a polynomial of every degree: the same lap time on every
     mesh; a mass sweep solves every point, heavier being slower (no aero: V_ss does not depend

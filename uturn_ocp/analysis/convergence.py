@@ -23,6 +23,9 @@ LEVELS = (20, 40, 80, 160, 320)
 """Default interval counts N (each twice the previous)."""
 
 QUANTITIES = ("final_time", "effective_radius")
+MESH_INDEPENDENT = 1e-8
+"""A quantity whose levels all agree to this relative difference does not depend on the mesh
+(its differences are the solver's tolerance, 4e-9 on the skidpad: no order to observe) [-]."""
 
 
 def check_levels(levels) -> tuple[int, ...]:
@@ -83,16 +86,26 @@ class Study:
     levels: list[Level]
     orders: dict = field(default_factory=dict)          # quantity -> [p, ...]
     extrapolated: dict = field(default_factory=dict)    # quantity -> Q_inf
+    mesh_independent: tuple = ()
+    """Quantities equal on every level to MESH_INDEPENDENT (no order to observe; the limit is
+    the finest value): the skidpad's steady circle is a polynomial of every degree."""
 
     @property
     def success(self) -> bool:
         return all(level.success for level in self.levels)
 
+    @property
+    def quantities(self) -> tuple:
+        """The QUANTITIES this study's manoeuvre defines (a free-speed run has no R_eff)."""
+        return tuple(q for q in QUANTITIES
+                     if any(math.isfinite(getattr(level, q)) for level in self.levels))
+
     def as_dict(self) -> dict:
         """Plain values (nan stays nan: ``report.exports`` writes JSON)."""
         return {"problem": self.problem, "model": self.model, "success": self.success,
                 "levels": [asdict(level) for level in self.levels],
-                "orders": dict(self.orders), "extrapolated": dict(self.extrapolated)}
+                "orders": dict(self.orders), "extrapolated": dict(self.extrapolated),
+                "mesh_independent": list(self.mesh_independent)}
 
 
 def study(problem: Problem, model: str, levels=LEVELS, chained: bool = True) -> Study:
@@ -123,4 +136,8 @@ def study(problem: Problem, model: str, levels=LEVELS, chained: bool = True) -> 
         values = [getattr(level, q) if level.success else math.nan for level in rows]
         out.orders[q] = [observed_order(*values[i:i + 3], ratio) for i in range(len(values) - 2)]
         out.extrapolated[q] = richardson(values[-2], values[-1], out.orders[q][-1], ratio)
+        if all(math.isfinite(v) for v in values) and \
+                max(values) - min(values) <= MESH_INDEPENDENT * max(abs(v) for v in values):
+            out.mesh_independent += (q,)
+            out.extrapolated[q] = values[-1]
     return out

@@ -275,35 +275,37 @@ def save(fig: Figure, path: Path, dpi: int = DPI) -> Path:
 
 
 def convergence_figure(studies: list) -> Figure:
-    """|Q_N - Q_extrapolated| against N (log-log) for T and R_eff of each
-    ``analysis.convergence.Study``, with reference slopes 1 and 2, and the IPOPT solve time
-    against N."""
+    """|Q_N - Q_extrapolated| against N (log-log) for T and R_eff (where the manoeuvre defines
+    it) of each ``analysis.convergence.Study``, with reference slopes 1 and 2, and the IPOPT
+    solve time against N."""
     from matplotlib.ticker import NullFormatter
 
     from ..analysis.convergence import QUANTITIES
 
-    fig = Figure(figsize=(13, 4), layout="constrained")
-    axes = fig.subplots(1, 3)
+    titles = {"final_time": ("|T(N) - T extrapolated|", "s"),
+              "effective_radius": ("|R_eff(N) - R_eff extrapolated|", "m")}
+    shown = [q for q in QUANTITIES if any(q in s.quantities for s in studies)]
+    fig = Figure(figsize=(4.4 * (len(shown) + 1), 4), layout="constrained")
+    axes = fig.subplots(1, len(shown) + 1)
     for i, s in enumerate(studies):
         colour = model_colour(s.model, i)
         N = np.array([level.intervals for level in s.levels], float)
-        for ax, q in zip(axes[:2], QUANTITIES):
+        for ax, q in zip(axes[:-1], shown):
             values = np.array([getattr(level, q) for level in s.levels], float)
             limit = s.extrapolated[q] if math.isfinite(s.extrapolated[q]) else values[-1]
             err = np.abs(values - limit)
             keep = err > 0
             ax.loglog(N[keep], err[keep], "o-", color=colour, label=s.model)
-        axes[2].loglog(N, [level.solve_time for level in s.levels], "o-", color=colour,
-                       label=s.model)
+        axes[-1].loglog(N, [level.solve_time for level in s.levels], "o-", color=colour,
+                        label=s.model)
     if studies:
         N = np.array([studies[0].levels[0].intervals, studies[0].levels[-1].intervals], float)
-        for ax in axes[:2]:
+        for ax in axes[:-1]:
             top = ax.get_ylim()[1]
             for p, style in ((1, ":"), (2, "--")):
                 ax.loglog(N, top * (N / N[0]) ** -p, "k" + style, lw=0.8, label=f"slope -{p}")
     levels = sorted({level.intervals for s in studies for level in s.levels})
-    for ax, title, unit in zip(axes, ("|T(N) - T extrapolated|", "|R_eff(N) - R_eff extrapolated|",
-                                      "IPOPT solve time"), ("s", "m", "s")):
+    for ax, (title, unit) in zip(axes, [titles[q] for q in shown] + [("IPOPT solve time", "s")]):
         ax.set_xticks(levels, [str(n) for n in levels])  # the levels, not log-minor labels
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title(title)

@@ -1,22 +1,56 @@
 """Figures of a sweep: functions of a :class:`studies.SweepResult` only (rows in, Figure out).
 
-One swept axis: R_eff of each model against the swept value, the model's steady-state radius
-V^2/a_y,max dashed in the same colour, and the four-wheel/bicycle ratio on a second panel.
-Two axes: filled contour maps of R_eff per model and of the ratio. In both, points where a
-wheel lifted (so load transfer, not grip, bounded the turn) are marked, and points that did
-not solve are crossed out.
+The metric is the U-turn's R_eff, or for a free-speed manoeuvre (hairpin, skidpad,
+acceleration: no R_eff) the final time T. One swept axis: the metric of each model against the
+swept value (for R_eff with the model's steady-state radius V^2/a_y,max dashed in the same
+colour), and the four-wheel/bicycle ratio on a second panel. Two axes: filled contour maps of
+the metric per model and of the ratio. In both, points where a wheel lifted (so load
+transfer, not grip, bounded the turn) are marked, and points that did not solve are crossed
+out.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
 from ..config.schema import unit_of
-from ..models import PAIR
-from ..studies import SweepResult, radius_ratios
+from ..models import PAIR, registry
+from ..studies import SweepResult, radius_ratios, time_ratios
+from ..studies.run import time_pair
 from .plots import model_colour, model_label, save
+
+
+@dataclass(frozen=True)
+class Metric:
+    """What a sweep figure plots: a result column, its axis label, the reference line (a
+    column drawn dashed, or None), the ratio's pair and function, titles and the file stem."""
+
+    column: str
+    label: str
+    short: str
+    reference: str | None
+    ratios: object
+    title: str
+    stem: str
+
+
+RADIUS = Metric("effective_radius", "radius [m]", "R_eff", "steady_state_radius",
+                radius_ratios, "Tightest U-turn", "sweep_radius")
+TIME = Metric("final_time", "time [s]", "T", None, time_ratios, "Minimum time",
+              "sweep_time")
+
+
+def metric_of(result: SweepResult) -> Metric:
+    """TIME when the sweep ran a free-speed model (which has no R_eff), else RADIUS."""
+    free = any(registry.info(m).speed == "free" for m in result.models)
+    return TIME if free else RADIUS
+
+
+def _pair(result: SweepResult, metric: Metric) -> tuple:
+    return time_pair(result) if metric is TIME else PAIR
 
 
 def axis_label(key: str) -> str:
@@ -34,10 +68,11 @@ def _numeric(values) -> bool:
 
 
 def line_figure(result: SweepResult) -> Figure:
-    """R_eff (solid) and steady-state radius (dashed) vs the one swept value, per model;
-    the radius ratio below when both models ran."""
+    """The metric (solid; R_eff with the steady-state radius dashed) vs the one swept value,
+    per model; the four-wheel/bicycle ratio below when both models of the pair ran."""
     (key,) = result.keys
-    both = set(PAIR) <= set(result.models)
+    metric = metric_of(result)
+    both = set(_pair(result, metric)) <= set(result.models)
     fig = Figure(figsize=(8, 7 if both else 5), layout="constrained")
     axes = fig.subplots(2 if both else 1, 1, sharex=True, squeeze=False)[:, 0]
     values = sorted({r[key] for r in result.rows}, key=lambda v: (str(type(v)), v))
@@ -49,13 +84,14 @@ def line_figure(result: SweepResult) -> Figure:
         ok = [r for r in rows if r["success"]]
         x = [position(r[key]) for r in ok]
         colour = model_colour(model)
-        ax.plot(x, [r["effective_radius"] for r in ok], "o-", color=colour, markersize=4,
-                label=f"{model_label(model)} R_eff (optimal U-turn)")
-        ax.plot(x, [r["steady_state_radius"] for r in ok], "--", color=colour, linewidth=1,
-                label=f"{model_label(model)} steady-state V²/a_y,max")
+        ax.plot(x, [r[metric.column] for r in ok], "o-", color=colour, markersize=4,
+                label=f"{model_label(model)} {metric.short} (optimal)")
+        if metric.reference:
+            ax.plot(x, [r[metric.reference] for r in ok], "--", color=colour, linewidth=1,
+                    label=f"{model_label(model)} steady-state V²/a_y,max")
         lifted = [r for r in ok if r["limited_by"] == "wheel_lift"]
         if lifted:
-            ax.plot([position(r[key]) for r in lifted], [r["effective_radius"] for r in lifted],
+            ax.plot([position(r[key]) for r in lifted], [r[metric.column] for r in lifted],
                     "s", markersize=9, markerfacecolor="none", markeredgecolor="k",
                     label=f"{model_label(model)}: wheel lift bounds the turn")
         failed = [r for r in rows if not r["success"]]
@@ -63,49 +99,52 @@ def line_figure(result: SweepResult) -> Figure:
             ax.axvline(position(r[key]), color=colour, linestyle=":", linewidth=1)
         if failed:
             ax.plot([], [], ":", color=colour, label=f"{model_label(model)}: not solved")
-    ax.set_ylabel("radius [m]")
+    ax.set_ylabel(metric.label)
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     if both:
-        ratio = _ratios(result)
+        ratio = _ratios(result, metric)
         x = [position(v) for v in ratio]
         axes[1].plot(x, list(ratio.values()), "o-", color="k", markersize=4)
         axes[1].axhline(1.0, color="0.5", linewidth=0.8)
-        axes[1].set_ylabel("R_eff four-wheel / bicycle [-]")
+        axes[1].set_ylabel(f"{metric.short} four-wheel / bicycle [-]")
         axes[1].grid(alpha=0.3)
     axes[-1].set_xlabel(axis_label(key))
     if not numeric:
         axes[-1].set_xticks(range(len(values)), [str(v) for v in values])
-    fig.suptitle("Tightest U-turn across the sweep")
+    fig.suptitle(f"{metric.title} across the sweep")
     return fig
 
 
-def _ratios(result: SweepResult) -> dict:
-    """{swept value (one axis) or tuple of values: R_eff four-wheel / bicycle} where both
-    solved, in walking order."""
+def _ratios(result: SweepResult, metric: Metric) -> dict:
+    """{swept value (one axis) or tuple of values: the metric's four-wheel / bicycle ratio}
+    where both solved, in walking order."""
     values = {r["point"]: tuple(r[k] for k in result.keys) for r in result.rows}
     return {(values[i][0] if len(result.keys) == 1 else values[i]): q
-            for i, q in sorted(radius_ratios(result).items())}
+            for i, q in sorted(metric.ratios(result).items())}
 
 
 def contour_figure(result: SweepResult) -> Figure:
-    """Filled contours of R_eff per model and of the four-wheel/bicycle ratio over a 2-D grid."""
+    """Filled contours of the metric per model and of the four-wheel/bicycle ratio over a 2-D
+    grid."""
     kx, ky = result.keys
+    metric = metric_of(result)
     xs = sorted({r[kx] for r in result.rows})
     ys = sorted({r[ky] for r in result.rows})
-    panels = [(m, f"R_eff {model_label(m)} [m]") for m in result.models]
-    if set(PAIR) <= set(result.models):
-        panels.append(("ratio", "R_eff four-wheel / bicycle [-]"))
+    unit = metric.label.split()[-1]
+    panels = [(m, f"{metric.short} {model_label(m)} {unit}") for m in result.models]
+    if set(_pair(result, metric)) <= set(result.models):
+        panels.append(("ratio", f"{metric.short} four-wheel / bicycle [-]"))
     fig = Figure(figsize=(5 * len(panels), 4.5), layout="constrained")
     axes = fig.subplots(1, len(panels), squeeze=False)[0]
-    ratio = _ratios(result)
+    ratio = _ratios(result, metric)
     for ax, (name, title) in zip(axes, panels):
         Z = np.full((len(ys), len(xs)), np.nan)
         for r in result.rows:
             if name == "ratio":
                 continue
             if r["model"] == name and r["success"]:
-                Z[ys.index(r[ky]), xs.index(r[kx])] = r["effective_radius"]
+                Z[ys.index(r[ky]), xs.index(r[kx])] = r[metric.column]
         if name == "ratio":
             for (x, y), q in ratio.items():
                 Z[ys.index(y), xs.index(x)] = q
@@ -127,16 +166,17 @@ def contour_figure(result: SweepResult) -> Figure:
         ax.set_title(title)
         ax.set_xlabel(axis_label(kx))
         ax.set_ylabel(axis_label(ky))
-    fig.suptitle("Tightest U-turn over the design grid")
+    fig.suptitle(f"{metric.title} over the design grid")
     return fig
 
 
 def write_all(result: SweepResult, out: str | Path) -> list[Path]:
-    """The sweep's figure as PNG in ``out``: sweep_radius.png (one axis) or
-    sweep_contours.png (two axes); more axes have no standard figure (returns [])."""
+    """The sweep's figure as PNG in ``out``: sweep_radius.png (one axis; sweep_time.png for a
+    free-speed manoeuvre) or sweep_contours.png (two axes); more axes have no standard figure
+    (returns [])."""
     out = Path(out)
     if len(result.keys) == 1:
-        fig, name = line_figure(result), "sweep_radius.png"
+        fig, name = line_figure(result), f"{metric_of(result).stem}.png"
     elif len(result.keys) == 2 and all(_numeric({r[k] for r in result.rows})
                                        for k in result.keys):
         fig, name = contour_figure(result), "sweep_contours.png"

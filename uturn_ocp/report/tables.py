@@ -177,14 +177,23 @@ def convergence_table(studies: list) -> str:
         lines.append(f"{'N':>6} {'status':>16} {'R_eff [m]':>12} {'T [s]':>12} {'iter':>6} "
                      f"{'solve [s]':>10} {'max defect':>11}")
         for level in s.levels:
+            radius = (f"{level.effective_radius:>12.6f}" if "effective_radius" in s.quantities
+                      else f"{'-':>12}")
             lines.append(f"{level.intervals:>6} {level.status[:16]:>16} "
-                         f"{level.effective_radius:>12.6f} {level.final_time:>12.6f} "
+                         f"{radius} {level.final_time:>12.6f} "
                          f"{level.iterations:>6} {level.solve_time:>10.3f} {level.max_error:>11.2e}")
         for q, label, unit in (("effective_radius", "R_eff", "m"), ("final_time", "T", "s")):
+            if q not in s.quantities:
+                continue
+            if q in s.mesh_independent:
+                lines.append(f"  {label}: the same on every mesh ({s.extrapolated[q]:.6f} {unit}, "
+                             "to the solver's tolerance): no order to observe")
+                continue
             orders = ", ".join(f"{p:.2f}" for p in s.orders[q])
             lines.append(f"  {label}: observed orders {orders}; extrapolated "
                          f"{s.extrapolated[q]:.6f} {unit}")
-        if not all(math.isfinite(p) and p > 0 for p in s.orders["final_time"]):
+        if "final_time" not in s.mesh_independent and \
+                not all(math.isfinite(p) and p > 0 for p in s.orders["final_time"]):
             lines.append("  note: the orders of T are not all positive: the levels may sit on "
                          "different local optima (docs/validation.md); compare with --cold")
         lines.append("")

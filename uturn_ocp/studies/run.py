@@ -30,6 +30,7 @@ from ..analysis.results import Result, result_of
 from ..config.errors import ArgumentError
 from ..config.schema import Problem
 from ..models import PAIR, registry
+from ..models.registry import FREE_PAIR
 from ..output import OutputError, prepare_directory
 from ..solve import interrupts, strategies
 from ..transcription import Structure
@@ -309,7 +310,9 @@ def _bar(total: int, progress: bool | None):
 # --- reading the rows ---------------------------------------------------------------------------
 
 def summary(result: SweepResult, n_points: int) -> dict:
-    """Counts, failed points, and the range of R_eff per model and of the radius ratio."""
+    """Counts, failed points, and the range of R_eff and T per model and of the four-wheel /
+    bicycle ratios of R_eff (``models.PAIR``) and of T (:func:`time_pair`); None where a
+    manoeuvre does not define one (a free-speed R_eff)."""
     out = {"points": n_points, "solves_expected": n_points * len(result.models),
            "solves_recorded": len(result.rows), "failed": len(result.failed),
            "failed_points": [{k: r[k] for k in ("point", "model", "status", *result.keys)}
@@ -318,15 +321,17 @@ def summary(result: SweepResult, n_points: int) -> dict:
            "disagreements": [{k: r[k] for k in ("point", "model", *result.keys, "source",
                                                  "candidates")}
                              for r in result.rows if r.get("optima", 1) > 1]}
-    radii = table(result)
+    columns = {c: table(result, c) for c in ("effective_radius", "final_time")}
     for m in result.models:
-        values = [v for v in radii.get(m, {}).values() if math.isfinite(v)]
-        out["models"][m] = {"effective_radius_min": min(values, default=None),
-                            "effective_radius_max": max(values, default=None)}
-    ratios = radius_ratios(result)
-    finite = [v for v in ratios.values() if math.isfinite(v)]
-    out["radius_ratio_min"] = min(finite, default=None)
-    out["radius_ratio_max"] = max(finite, default=None)
+        out["models"][m] = {}
+        for column, values in columns.items():
+            finite = [v for v in values.get(m, {}).values() if math.isfinite(v)]
+            out["models"][m][f"{column}_min"] = min(finite, default=None)
+            out["models"][m][f"{column}_max"] = max(finite, default=None)
+    for name, q in (("radius_ratio", radius_ratios(result)), ("time_ratio", time_ratios(result))):
+        finite = [v for v in q.values() if math.isfinite(v)]
+        out[f"{name}_min"] = min(finite, default=None)
+        out[f"{name}_max"] = max(finite, default=None)
     return out
 
 
@@ -339,8 +344,24 @@ def table(result: SweepResult, column: str = "effective_radius") -> dict:
     return out
 
 
+def ratios(result: SweepResult, column: str, pair: tuple) -> dict:
+    """{point index: the second model's ``column`` over the first's} where both solved."""
+    values = table(result, column)
+    reference, other = (values.get(m, {}) for m in pair)
+    return {i: other[i] / reference[i] for i in sorted(set(reference) & set(other))}
+
+
 def radius_ratios(result: SweepResult) -> dict:
     """{point index: R_eff four-wheel / R_eff bicycle} where both solved (``models.PAIR``)."""
-    radii = table(result)
-    reference, other = (radii.get(m, {}) for m in PAIR)
-    return {i: other[i] / reference[i] for i in sorted(set(reference) & set(other))}
+    return ratios(result, "effective_radius", PAIR)
+
+
+def time_pair(result: SweepResult) -> tuple:
+    """The bicycle/four-wheel pair whose times the sweep compares: the free-speed pair when the
+    sweep ran it, else ``models.PAIR``."""
+    return FREE_PAIR if set(FREE_PAIR) <= set(result.models) else PAIR
+
+
+def time_ratios(result: SweepResult) -> dict:
+    """{point index: T four-wheel / T bicycle} where both solved (:func:`time_pair`)."""
+    return ratios(result, "final_time", time_pair(result))

@@ -179,6 +179,11 @@ def _point_path(folder: Path, model: str, point: int) -> Path:
     return folder / f"{model}_point{point}.npz"
 
 
+NOT_SAVED = ("trajectory", "mesh", "warm", "road")
+"""Result fields a point's state leaves out: the arrays (the warm start is saved as arrays of
+its own) and the free-speed road, which follows from the problem."""
+
+
 def save_point(folder: Path, model: str, point: int, step, layout: Layout) -> None:
     """A point's best so far (a ``run.Step``): primal, dual, the NLP parameters by name (the
     ``layout`` of P) and its metrics, replaced atomically."""
@@ -186,7 +191,7 @@ def save_point(folder: Path, model: str, point: int, step, layout: Layout) -> No
     named = {f"P.{k}": v for k, v in layout.unpack(warm["P"]).items()}
     meta = json.dumps(jsonable({"source": step.source, "candidates": step.candidates,
                                 "result": {k: v for k, v in vars(step.result).items()
-                                           if k not in ("trajectory", "mesh", "warm")}}))
+                                           if k not in NOT_SAVED}}))
     buffer = io.BytesIO()
     np.savez(buffer, w=warm["w"], lam_x=warm["lam_x"], lam_g=warm["lam_g"], meta=meta,
              **named)
