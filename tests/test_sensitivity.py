@@ -141,17 +141,18 @@ def test_a_table_value_has_its_own_derivative():
 def test_rows_held_inside_the_relaxed_bounds_are_not_taken_as_exact_equalities():
     """The Dugoff bicycle holds its slip limits at more collocation points than its steer
     rate can hold independently; IPOPT leaves those rows inside its relaxed bounds with
-    multipliers of about 1e-6. Measured from the relaxed bound they are condensed, and the
-    derivatives match central differences of full solves (taken as exact equalities, from
-    the original bound, they were 0.1-0.8 % off)."""
+    multipliers of 1e-6 to 1e-3. Measured from the relaxed bound they are condensed, and the
+    derivatives match central differences of full solves to 1e-4 (taken as exact equalities,
+    from the original bound, they were 0.1-0.8 % off; the smallest, fy_max[1], 1e-3 off with
+    the active threshold at 1e6)."""
     problem = uo.load_problem(PROBLEMS["nvf_dugoff_table"], {"solver.tol": 1e-12})
     solution, s = derivatives_of(problem, "bicycle", intervals=None)
     for key in ("manoeuvre.speed", "vehicle.mass", "vehicle.weight_front",
-                "tyre.grip.fy_max[2]"):
+                "tyre.grip.fy_max[1]", "tyre.grip.fy_max[2]"):
         fd = finite_difference(solution, key)
         for i, out in enumerate(("final_time", "effective_radius")):
             kkt = s.entries[key].derivatives[out]
-            assert abs(kkt - fd[i]) <= 3e-4 * abs(fd[i]), (key, out, kkt, fd[i])
+            assert abs(kkt - fd[i]) <= 1e-4 * abs(fd[i]), (key, out, kkt, fd[i])
 
 
 def test_a_singular_system_is_a_residual_not_an_exception():

@@ -45,8 +45,10 @@ SECTIONS = ("vehicle", "tyre", "road", "manoeuvre")
 EFFECTIVE = {"vehicle.load_transfer_front": lambda problem: problem.vehicle.lambda_f}
 """Optional values whose null means a value (the derivative is at that value)."""
 
-SIGMA_ACTIVE = 1e6
-"""An inequality (or bound) is an active equality row when |lam| / slack exceeds this [-]."""
+SIGMA_ACTIVE = 1e8
+"""An inequality (or bound) is an active equality row when |lam| / slack exceeds this [-]
+(docs/sensitivities.md: 1e6 took the Dugoff bicycle's slip-limit rows, at 2.6e6-1e7, as
+exact equalities and its smallest derivatives were 1e-3 off)."""
 SIGMA_WEAK = 1e-3
 """The weakly active: |lam| / slack above this and at most SIGMA_ACTIVE [-]."""
 WEAK_FACTOR = 10.0
@@ -695,9 +697,8 @@ def _smoothness_note(tr) -> str | None:
     if tyre.twice_differentiable:
         return None
     return (f"the {tyre.law_kind} tyre law's curvature jumps at saturation: where tyres cross "
-            "it the derivatives are approximate (on the bundled Dugoff problem measured "
-            "within 0.02 % for elasticities above 0.03, up to 0.1 % below, "
-            "docs/sensitivities.md)")
+            "it the derivatives are approximate (on the bundled Dugoff problem they match "
+            "finite differences to 2e-5 at solver.tol 1e-12, docs/sensitivities.md)")
 
 
 def _branch_note(solution: Solution) -> str | None:
