@@ -4,9 +4,12 @@ Run:  OMP_NUM_THREADS=1 python scripts/benchmark_hairpin.py [--repeats 3]
 
 For each bundled free-speed problem and model: the build time (NLP + IPOPT set-up, from an
 empty cache), the median cold solve time over the repeats (each from the default start, the
-build cached), the iterations and the time per iteration. Then a 7-point sweep of the
-entry speed (12 to 18 m/s) of the default hairpin, both models, continuation in one process:
-seconds per point. The issue's target is a cold solve of the default hairpin <= 1 s per model;
+build cached), the iterations and the time per iteration, and the baseline timed in the same
+run: the same solves with the U-turn's MUMPS scaling (``solve.nlp.LIGHT_MUMPS``, which the
+free-speed NLPs used before ``FREE_SPEED_MUMPS``), its median and the ratio. Then a 7-point
+sweep of the entry speed (12 to 18 m/s) of the default hairpin, both models, in one process,
+with the one-way warm chain (``--strategy continuation``) and the default ``best``: seconds
+per point. The issue's target is a cold solve of the default hairpin <= 1 s per model;
 timings are of this machine, now: read them as figures, not as pass/fail.
 """
 from __future__ import annotations
@@ -35,7 +38,7 @@ def main() -> None:
     paths = {p.stem: p for p in bundled_problems()}
     print(f"OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}, repeats={args.repeats}")
     print(f"{'problem':<18}{'model':<17}{'build s':>9}{'solve s':>9}{'iters':>7}"
-          f"{'ms/iter':>9}{'T [s]':>9}{'ok':>4}")
+          f"{'ms/iter':>9}{'T [s]':>9}{'ok':>4}{'baseline s':>12}{'ratio':>7}")
     for name in PROBLEMS:
         problem = uo.load_problem(paths[name])
         for model in FREE_PAIR:
@@ -43,20 +46,30 @@ def main() -> None:
             start = time.perf_counter()
             nlp.built(problem, model)
             build = time.perf_counter() - start
-            runs = [nlp.solve(problem, model) for _ in range(args.repeats)]
+            scaled = uo.override(problem, {"solver.ipopt.mumps_scaling":
+                                           nlp.LIGHT_MUMPS["mumps_scaling"]})
+            runs, base = [], []
+            for _ in range(args.repeats):  # interleaved: the same load on both
+                runs.append(nlp.solve(problem, model))
+                base.append(nlp.solve(scaled, model))
             solve = statistics.median(r.solve_time for r in runs)
-            ok = all(r.success for r in runs)
+            baseline = statistics.median(r.solve_time for r in base)
+            ok = all(r.success for r in runs + base)
             its = runs[0].iterations
             print(f"{name:<18}{model:<17}{build:>9.3f}{solve:>9.3f}{its:>7}"
                   f"{1e3 * solve / max(its, 1):>9.2f}{runs[0].final_time:>9.4f}"
-                  f"{'y' if ok else 'n':>4}", flush=True)
+                  f"{'y' if ok else 'n':>4}{baseline:>12.3f}{solve / baseline:>7.2f}",
+                  flush=True)
     problem = uo.load_problem(paths["nvf_hairpin"])
     axis = uo.Axis.linspace("manoeuvre.entry_speed", 12.0, 18.0, 7)
-    start = time.perf_counter()
-    sweep = uo.run_sweep(problem, [axis], models=FREE_PAIR, progress=False)
-    wall = time.perf_counter() - start
-    print(f"\nsweep manoeuvre.entry_speed = 12..18 m/s, 7 points x 2 models, one process: "
-          f"{wall:.1f} s ({wall / len(sweep.rows):.2f} s per solve, {len(sweep.failed)} failed)")
+    for strategy in ("continuation", "best"):
+        start = time.perf_counter()
+        sweep = uo.run_sweep(problem, [axis], models=FREE_PAIR, progress=False,
+                             strategy=strategy)
+        wall = time.perf_counter() - start
+        print(f"\nsweep manoeuvre.entry_speed = 12..18 m/s, 7 points x 2 models, one process, "
+              f"--strategy {strategy}: {wall:.1f} s ({wall / len(sweep.rows):.2f} s per point "
+              f"and model, {len(sweep.failed)} failed)")
     for row in sweep.rows:
         print(f"  {row['model']:<16} V_e = {row['manoeuvre.entry_speed']:5.1f} m/s: "
               f"T = {row['final_time']:.4f} s ({row['status']})")

@@ -71,9 +71,17 @@ OPTION_SETS = {
 """IPOPT options added to the problem's own ``solver`` settings, per kind of attempt."""
 
 
-def ipopt_options(settings, kind: str = "cold") -> dict:
-    """CasADi nlpsol options: the problem's ``solver`` settings plus ``OPTION_SETS[kind]``;
-    the problem's ``solver.ipopt`` entries win over both."""
+FREE_SPEED_MUMPS = {"mumps_scaling": 0}
+"""The free-speed NLPs' linear algebra in the cold, warm and guided option sets: MUMPS without
+its row/column scaling too. Measured on the hairpins and the acceleration run (cold, N = 40,
+both models): the same times to 1e-7 and iterations (one 91 instead of 92), the solves 7-16 %
+faster; on the U-turn no scaling made one solve 30 times slower per iteration (LIGHT_MUMPS)."""
+
+
+def ipopt_options(settings, kind: str = "cold", speed: str = "constant") -> dict:
+    """CasADi nlpsol options: the problem's ``solver`` settings plus ``OPTION_SETS[kind]``
+    (with FREE_SPEED_MUMPS for a free-speed model, ``speed`` free, except in the fallback);
+    the problem's ``solver.ipopt`` entries win over all."""
     opts = {"ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
             "ipopt.max_wall_time": settings.max_wall_time,
             "ipopt.print_level": settings.print_level, "ipopt.sb": "yes",
@@ -81,6 +89,8 @@ def ipopt_options(settings, kind: str = "cold") -> dict:
     if kind == "fallback":
         opts["ipopt.max_iter"] = 3 * settings.max_iter
     opts.update({f"ipopt.{k}": v for k, v in OPTION_SETS[kind].items()})
+    if speed == "free" and kind != "fallback":
+        opts.update({f"ipopt.{k}": v for k, v in FREE_SPEED_MUMPS.items()})
     opts.update({f"ipopt.{k}": v for k, v in settings.ipopt.items()})
     return opts
 
@@ -202,7 +212,8 @@ def built(problem: Problem, model: str, intervals: int | None = None,
     compiled cache enabled (``solve.compiled``: UTURN_OCP_COMPILED=1) the solver is loaded
     from its compiled library, compiled first if it is missing.
     """
-    options = tuple(sorted(ipopt_options(problem.solver, kind).items()))
+    options = tuple(sorted(ipopt_options(problem.solver, kind,
+                                         registry.info(model).speed).items()))
     structure = check_resources(Structure.of(problem, model, intervals),
                                 problem.solver.max_wall_time)
     return _build(structure, options, compiled.enabled())
