@@ -339,17 +339,28 @@ ORDERS = {"band": lambda sparsity: _remembered("band", sparsity, band_order),
 """Orderings of the LU: the stage-wise band (fastest on the free-speed problems, 3-27 times
 faster than minimum degree, which also lost accuracy there) and approximate minimum degree."""
 _ORDER_CACHE: dict = {}
-"""(order, pattern) -> permutation: the derivative and the checks of one solution (and the
-solutions of one NLP structure) share a pattern."""
+"""(order or "triplet", pattern) -> permutation (or the non-zeros' rows and columns): the
+derivative and the checks of one solution (and the solutions of one NLP structure) share a
+pattern."""
 
 
-def _remembered(name: str, sparsity: ca.Sparsity, order) -> np.ndarray:
+def _triplet(sparsity: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, columns) of the non-zeros, in CasADi's (column-major) order."""
+    return tuple(np.asarray(a, dtype=int) for a in sparsity.get_triplet())
+
+
+def _remembered(name: str, sparsity: ca.Sparsity, compute):
+    """``compute(sparsity)``, kept for the next call with the same pattern (the hash finds the
+    entry, the pattern itself is compared)."""
     key = (name, sparsity.size1(), sparsity.nnz(), sparsity.hash())
-    if key not in _ORDER_CACHE:
+    kept = _ORDER_CACHE.get(key)
+    if kept is None or not kept[0].is_equal(sparsity):
         if len(_ORDER_CACHE) >= 32:
             _ORDER_CACHE.clear()
-        _ORDER_CACHE[key] = order(sparsity)
-    return _ORDER_CACHE[key]
+        kept = _ORDER_CACHE[key] = (sparsity, compute(sparsity))
+    return kept[1]
+
+
 _PREFERRED: dict = {}
 """id(transcription) -> the order that was fastest on its first KKT system."""
 
@@ -433,7 +444,7 @@ class Product:
     convert X to and from a DM, which costs more than the product here."""
 
     def __init__(self, K: ca.DM):
-        self.rows, self.cols = (np.asarray(a, dtype=int) for a in K.sparsity().get_triplet())
+        self.rows, self.cols = _remembered("triplet", K.sparsity(), _triplet)
         self.values, self.n = np.asarray(K.nonzeros()), K.size1()
 
     def __call__(self, X: np.ndarray) -> np.ndarray:

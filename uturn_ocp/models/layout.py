@@ -56,6 +56,11 @@ class Layout:
         names = [e.name for e in self.entries]
         if len(set(names)) != len(names):
             raise ValueError(f"layout names must be unique, got {names}")
+        slices, start = {}, 0
+        for e in self.entries:
+            slices[e.name] = slice(start, start + e.size)
+            start += e.size
+        object.__setattr__(self, "_slices", slices)  # where each entry sits, once
 
     @classmethod
     def of(cls, *entries: Entry | str) -> "Layout":
@@ -91,12 +96,10 @@ class Layout:
 
     def slice(self, name: str) -> slice:
         """Where ``name`` sits in the vector."""
-        start = 0
-        for e in self.entries:
-            if e.name == name:
-                return slice(start, start + e.size)
-            start += e.size
-        raise KeyError(f"{name!r} is not in the layout {self.names}")
+        try:
+            return self._slices[name]
+        except KeyError:
+            raise KeyError(f"{name!r} is not in the layout {self.names}") from None
 
     def block(self, sub: "Layout") -> slice:
         """Where the entries of ``sub`` sit in this vector (they must be contiguous, in order)."""
@@ -140,7 +143,7 @@ class Layout:
                 value = default
             else:
                 raise KeyError(f"no value for {e.name!r} of {self.names}")
-            out[self.slice(e.name)] = np.broadcast_to(np.asarray(value, float), (e.size,))
+            out[self._slices[e.name]] = value
         return out
 
     def unpack(self, vector) -> dict:
