@@ -246,8 +246,7 @@ class _Point:
                 # a check estimates the spread: RESIDUAL_TOL is accurate enough for it
                 Y_t, _, _ = linear_solve(K_t, b, orders if orders != "all" else tuple(ORDERS),
                                          target=RESIDUAL_TOL)
-                z = self._adjoint(Y_t, b, Product(K_t),
-                                  factor, part)
+                z = self._adjoint(Y_t, b, Product(K_t), factor, part)
             out[treatment] = z
         return out, seconds
 
