@@ -382,6 +382,7 @@ class KktFunctions:
     def __init__(self, nlp: dict):
         self.nlp, self.built = nlp, {}
         self.lam = ca.SX.sym("lam_g", nlp["g"].numel())
+        self._grad_L_P = None
 
     def __getitem__(self, name: str) -> ca.Function:
         if name not in self.built:
@@ -401,11 +402,15 @@ class KktFunctions:
             return ca.Function("hess_L", [w, P, lam], [ca.hessian(L, w)[0]])
         if name == "jac_g":
             return ca.Function("jac_g", [w, P], [ca.jacobian(g, w)])
+        if self._grad_L_P is None:
+            self._grad_L_P = ca.gradient(L, P)
         if name == "grad_L_P":
-            return ca.Function("grad_L_P", [w, P, lam], [ca.gradient(L, P)])
+            return ca.Function("grad_L_P", [w, P, lam], [self._grad_L_P])
+        # d/dP (dw' dL/dw + dlam' g) = the directional derivative of dL/dP along (dw, dlam):
+        # one forward sweep over dL/dP, cheaper to build than a second reverse one
         dw, dlam = ca.SX.sym("dw", w.numel()), ca.SX.sym("dlam", g.numel())
         return ca.Function("cross", [w, P, lam, dw, dlam],
-                           [ca.gradient(ca.dot(dw, ca.gradient(L, w)) + ca.dot(dlam, g), P)])
+                           [ca.jtimes(self._grad_L_P, ca.vertcat(w, lam), ca.vertcat(dw, dlam))])
 
 
 def parameter_layout(ocp: Ocp, intervals: int) -> Layout:
