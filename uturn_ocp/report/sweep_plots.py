@@ -25,21 +25,23 @@ from .plots import model_colour, model_label, save
 
 @dataclass(frozen=True)
 class Metric:
-    """What a sweep figure plots: a result column, its axis label, the reference line (a
-    column drawn dashed, or None), the ratio's pair and function, titles and the file stem."""
+    """What a sweep figure plots: a result column, its axis label and short name, the
+    reference line (a column drawn dashed, or None), the bicycle/four-wheel pair of a sweep
+    and its ratios (functions of the SweepResult), the title and the file stem."""
 
     column: str
     label: str
     short: str
     reference: str | None
+    pair: object
     ratios: object
     title: str
     stem: str
 
 
 RADIUS = Metric("effective_radius", "radius [m]", "R_eff", "steady_state_radius",
-                radius_ratios, "Tightest U-turn", "sweep_radius")
-TIME = Metric("final_time", "time [s]", "T", None, time_ratios, "Minimum time",
+                lambda result: PAIR, radius_ratios, "Tightest U-turn", "sweep_radius")
+TIME = Metric("final_time", "time [s]", "T", None, time_pair, time_ratios, "Minimum time",
               "sweep_time")
 
 
@@ -47,10 +49,6 @@ def metric_of(result: SweepResult) -> Metric:
     """TIME when the sweep ran a free-speed model (which has no R_eff), else RADIUS."""
     free = any(registry.info(m).speed == "free" for m in result.models)
     return TIME if free else RADIUS
-
-
-def _pair(result: SweepResult, metric: Metric) -> tuple:
-    return time_pair(result) if metric is TIME else PAIR
 
 
 def axis_label(key: str) -> str:
@@ -72,7 +70,7 @@ def line_figure(result: SweepResult) -> Figure:
     per model; the four-wheel/bicycle ratio below when both models of the pair ran."""
     (key,) = result.keys
     metric = metric_of(result)
-    both = set(_pair(result, metric)) <= set(result.models)
+    both = set(metric.pair(result)) <= set(result.models)
     fig = Figure(figsize=(8, 7 if both else 5), layout="constrained")
     axes = fig.subplots(2 if both else 1, 1, sharex=True, squeeze=False)[:, 0]
     values = sorted({r[key] for r in result.rows}, key=lambda v: (str(type(v)), v))
@@ -133,7 +131,7 @@ def contour_figure(result: SweepResult) -> Figure:
     ys = sorted({r[ky] for r in result.rows})
     unit = metric.label.split()[-1]
     panels = [(m, f"{metric.short} {model_label(m)} {unit}") for m in result.models]
-    if set(_pair(result, metric)) <= set(result.models):
+    if set(metric.pair(result)) <= set(result.models):
         panels.append(("ratio", f"{metric.short} four-wheel / bicycle [-]"))
     fig = Figure(figsize=(5 * len(panels), 4.5), layout="constrained")
     axes = fig.subplots(1, len(panels), squeeze=False)[0]

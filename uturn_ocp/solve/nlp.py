@@ -73,9 +73,10 @@ OPTION_SETS = {
 
 FREE_SPEED_MUMPS = {"mumps_scaling": 0}
 """The free-speed NLPs' linear algebra in the cold, warm and guided option sets: MUMPS without
-its row/column scaling too. Measured on the hairpins and the acceleration run (cold, N = 40,
-both models): the same times to 1e-7 and iterations (one 91 instead of 92), the solves 7-16 %
-faster; on the U-turn no scaling made one solve 30 times slower per iteration (LIGHT_MUMPS)."""
+its row/column scaling too. Measured by scripts/benchmark_hairpin.py against the scaled
+baseline in the same run (every free-speed problem, cold, N = 40, both models): the same
+times to 1e-7 and iterations (one 91 instead of 92), the solves 10-16 % faster; on the U-turn
+no scaling made one solve 30 times slower per iteration (LIGHT_MUMPS)."""
 
 
 def ipopt_options(settings, kind: str = "cold", speed: str = "constant") -> dict:

@@ -5,5 +5,5 @@ from .run import STRATEGIES, SweepResult, radius_ratios, run, summary, table, ti
 from .store import CSV_NAME, JSON_NAME, TIMING_COLUMNS, WARM_DIR, read_csv
 
 __all__ = ["Axis", "Point", "chains", "points", "serpentine", "SweepResult", "radius_ratios",
-           "run", "STRATEGIES", "summary", "table", "time_ratios", "CSV_NAME", "JSON_NAME", "TIMING_COLUMNS",
-           "WARM_DIR", "read_csv"]
+           "time_ratios", "run", "STRATEGIES", "summary", "table", "CSV_NAME", "JSON_NAME",
+           "TIMING_COLUMNS", "WARM_DIR", "read_csv"]
