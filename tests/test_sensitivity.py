@@ -141,10 +141,10 @@ def test_a_table_value_has_its_own_derivative():
 def test_rows_held_inside_the_relaxed_bounds_are_not_taken_as_exact_equalities():
     """The Dugoff bicycle holds its slip limits at more collocation points than its steer
     rate can hold independently; IPOPT leaves those rows inside its relaxed bounds with
-    multipliers of 1e-6 to 1e-3. Measured from the relaxed bound they are condensed, and the
-    derivatives match central differences of full solves to 1e-4 (taken as exact equalities,
-    from the original bound, they were 0.1-0.8 % off; the smallest, fy_max[1], 1e-3 off with
-    the active threshold at 1e6)."""
+    multipliers of 1e-6 to 1e-3. Measured from the relaxed bound they keep their barrier
+    sigma (condensed, or as rows with compliance 1/sigma), and the derivatives match central
+    differences of full solves to 1e-4 (from the original bound they were 0.1-0.8 % off; as
+    exact equalities above sigma = 1e6 the smallest, fy_max[1], was 1e-3 off)."""
     problem = uo.load_problem(PROBLEMS["nvf_dugoff_table"], {"solver.tol": 1e-12})
     solution, s = derivatives_of(problem, "bicycle", intervals=None)
     for key in ("manoeuvre.speed", "vehicle.mass", "vehicle.weight_front",
@@ -153,6 +153,24 @@ def test_rows_held_inside_the_relaxed_bounds_are_not_taken_as_exact_equalities()
         for i, out in enumerate(("final_time", "effective_radius")):
             kkt = s.entries[key].derivatives[out]
             assert abs(kkt - fd[i]) <= 1e-4 * abs(fd[i]), (key, out, kkt, fd[i])
+
+
+def test_an_unsolvable_compliant_form_falls_back_to_exact_equalities(nvf, monkeypatch):
+    """Where the active rows' barrier form cannot be solved (here made singular on purpose),
+    they are taken as exact equalities, the checks and the note say so, and on NVF (whose
+    active rows are far from weak) the derivatives are those of the compliant form."""
+    solution, s = derivatives_of(nvf, "bicycle")
+    assert s.checks["active_rows"] == "compliant"
+    exact = sensitivity._compliance
+    monkeypatch.setattr(sensitivity, "_compliance", lambda sigma, fixed: np.where(
+        fixed, exact(sigma, fixed), np.nan))
+    fallback = sensitivity.of(solution)
+    assert fallback.checks["active_rows"] == "exact"
+    assert "exact equalities" in fallback.note
+    for key in ("vehicle.mass", "manoeuvre.speed", "tyre.grip.mu_nom"):
+        for out in ("final_time", "effective_radius"):
+            assert fallback.entries[key].derivatives[out] == pytest.approx(
+                s.entries[key].derivatives[out], rel=1e-6)
 
 
 def test_a_singular_system_is_a_residual_not_an_exception():

@@ -26,7 +26,7 @@ from __future__ import annotations
 import collections
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -45,10 +45,10 @@ SECTIONS = ("vehicle", "tyre", "road", "manoeuvre")
 EFFECTIVE = {"vehicle.load_transfer_front": lambda problem: problem.vehicle.lambda_f}
 """Optional values whose null means a value (the derivative is at that value)."""
 
-SIGMA_ACTIVE = 1e8
-"""An inequality (or bound) is an active equality row when |lam| / slack exceeds this [-]
-(docs/sensitivities.md: 1e6 took the Dugoff bicycle's slip-limit rows, at 2.6e6-1e7, as
-exact equalities and its smallest derivatives were 1e-3 off)."""
+SIGMA_ACTIVE = 1e6
+"""An inequality (or bound) with |lam| / slack above this is a row of its own, with 1/sigma
+on the multiplier block (:func:`_compliance`), rather than condensed into H as sigma a'a:
+the same barrier treatment, better conditioned [-]."""
 SIGMA_WEAK = 1e-3
 """The weakly active: |lam| / slack above this and at most SIGMA_ACTIVE [-]."""
 WEAK_FACTOR = 10.0
@@ -115,7 +115,9 @@ class Sensitivities:
     checks: dict
     """``envelope_residual`` (relative, dJ/dP of the KKT solve against dL/dP),
     ``kkt_residual`` and ``kkt_residual_check`` (relative, of the derivative's and of the
-    check's solves), ``weakly_active`` (rows and bounds), ``time`` [s]."""
+    check's solves), ``weakly_active`` (rows and bounds), ``active_rows`` (``compliant``:
+    the active inequalities with their barrier compliance 1/sigma; ``exact``: as exact
+    equalities, the fallback where that form is not solvable), ``time`` [s]."""
     note: str | None = None
 
     @property
@@ -159,6 +161,9 @@ class _Point:
     sigma_x: np.ndarray
     equality: np.ndarray
     fixed: np.ndarray
+    compliant: bool = True
+    """Active inequality rows with their barrier compliance 1/sigma (:func:`_compliance`);
+    False: as exact equalities (the fallback where that system is not solvable)."""
 
     @classmethod
     def at(cls, tr, w, P, lam_g, lam_x, solver_functions: dict) -> "_Point":
@@ -206,7 +211,12 @@ class _Point:
         E = ca.DM(ca.Sparsity.triplet(len(bounds), nw, list(range(len(bounds))),
                                       bounds.tolist()), 1.0)
         A = ca.vertcat(self.J[rows.tolist(), :], E)
-        return ca.blockcat([[H, A.T], [A, -REGULARISATION * ca.DM.eye(A.size1())]])
+        exact_g, exact_x = self.equality[rows], self.fixed[bounds]
+        if not self.compliant:
+            exact_g, exact_x = np.ones_like(exact_g), np.ones_like(exact_x)
+        compliance = np.concatenate([_compliance(self.sigma_g[rows], exact_g),
+                                     _compliance(self.sigma_x[bounds], exact_x)])
+        return ca.blockcat([[H, A.T], [A, ca.diag(ca.DM(-compliance))]])
 
     def solve(self, rhs: np.ndarray, orders="all") -> tuple[dict, dict]:
         """({treatment: (z_w, z_lam over all rows, relative residual)}, {order: seconds}) of
@@ -499,6 +509,17 @@ def band_order(sparsity: ca.Sparsity) -> np.ndarray:
     return np.array(out[::-1] + np.flatnonzero(dense).tolist(), dtype=int)
 
 
+def _compliance(sigma: np.ndarray, exact: np.ndarray) -> np.ndarray:
+    """The multiplier block's diagonal for active rows (or bounds): 1/sigma + REGULARISATION
+    for an inequality, REGULARISATION for an equality or a fixed bound. Row i of
+    [[H, a'], [a, -1/sigma]] [dw; dlam] = [r; 0] is dlam = sigma a dw: the barrier treatment
+    of a condensed row, written as a row (well conditioned where sigma is large) instead of
+    as sigma a'a in H; sigma -> infinity is the exact equality."""
+    with np.errstate(divide="ignore"):
+        inverse = np.where(exact, 0.0, 1.0 / np.maximum(sigma, 1e-300))
+    return inverse + REGULARISATION
+
+
 def _weak(sigma: np.ndarray) -> np.ndarray:
     return (sigma > SIGMA_WEAK) & (sigma <= SIGMA_ACTIVE)
 
@@ -525,6 +546,10 @@ def parameter_derivatives(solution: Solution, functionals: dict) -> dict:
     direct = np.vstack([p for _, p in grads] + [df_P])
     out, residual = {"point": point}, {}
     solved, seconds = point.solve(rhs, _orders_for(tr))
+    if not solved["barrier"][2] <= RESIDUAL_TOL:  # the exact-equality form, as a fallback
+        point = replace(point, compliant=False)
+        solved, seconds = point.solve(rhs, _orders_for(tr))
+        out["point"] = point
     if id(tr) not in _PREFERRED and solved["barrier"][2] <= RESIDUAL_TOL:
         _PREFERRED[id(tr)] = min(seconds, key=seconds.get)
     for treatment, (z_w, z_lam, residual[treatment]) in solved.items():
@@ -664,8 +689,12 @@ def of(solution: Solution) -> Sensitivities | None:
               "kkt_residual": d["residual"]["barrier"],
               "kkt_residual_check": max(d["residual"]["stiff"], d["residual"]["soft"]),
               "weakly_active": d["point"].weakly_active(),
+              "active_rows": "compliant" if d["point"].compliant else "exact",
               "time": time.perf_counter() - began}
     notes = [n for n in (_branch_note(solution), _smoothness_note(tr)) if n]
+    if not d["point"].compliant:
+        notes.append("the active rows' barrier form could not be solved to the KKT tolerance; "
+                     "they are taken as exact equalities")
     return Sensitivities(solution.model, values, entries, checks, "; ".join(notes) or None)
 
 
