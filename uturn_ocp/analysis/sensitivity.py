@@ -198,9 +198,12 @@ class _Point:
                 "weak_x": np.flatnonzero(_weak(sig_x))}
 
     def matrix(self, factor: float = 1.0) -> ca.DM:
-        """K with the weakly active rows' and bounds' sigma times ``factor``: active rows
-        and bounds as equality rows, the other inequalities as J' diag(sigma) J in H, the
-        other bounds as sigma on its diagonal, -REGULARISATION on the multiplier block."""
+        """K with the weakly active rows' and bounds' sigma times ``factor``: equalities,
+        fixed bounds and the active rows and bounds as rows of K, with -(1/sigma +
+        REGULARISATION) on the multiplier block for an active inequality (its compliance,
+        :func:`_compliance`; -REGULARISATION alone for the others and when not
+        ``compliant``); the other inequalities as J' diag(sigma) J in H, the other bounds as
+        sigma on its diagonal."""
         part = self._partition()
         rows, cond, bounds = part["rows"], part["cond"], part["bounds"]
         sig_g = np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
@@ -291,8 +294,10 @@ def _derivatives(tr, w, P, lam_g, solver_functions: dict) -> tuple[ca.DM, ca.DM,
     Jacobian and the constraints at (w, P, lam_g)."""
     if "hess_lag" in solver_functions and "jac_g" in solver_functions:
         g, J = solver_functions["jac_g"](w, P)
-        upper = solver_functions["hess_lag"](w, P, 1.0, lam_g)
-        return upper + ca.triu(upper, False).T, J, np.asarray(g).ravel()
+        H = solver_functions["hess_lag"](w, P, 1.0, lam_g)
+        if H.sparsity().is_triu():  # IPOPT's Hessian is its upper triangle
+            H = H + ca.triu(H, False).T
+        return H, J, np.asarray(g).ravel()
     F = tr.kkt_functions
     return F["hess_L"](w, P, lam_g), F["jac_g"](w, P), np.asarray(F["g"](w, P)).ravel()
 
