@@ -206,7 +206,7 @@ class _Point:
         sigma on its diagonal."""
         part = self._partition()
         rows, cond, bounds = part["rows"], part["cond"], part["bounds"]
-        sig_g = np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
+        sig_g = self._sigma_g(factor)
         sig_x = np.where(_weak(part["sig_x"]), factor, 1.0) * part["sig_x"]
         nw = self.H.size1()
         Jc = self.J[cond.tolist(), :]
@@ -263,6 +263,10 @@ class _Point:
             out[treatment] = z
         return out, seconds
 
+    def _sigma_g(self, factor: float) -> np.ndarray:
+        """The rows' |lam|/slack with the weakly active ones' times ``factor``."""
+        return np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
+
     def _weak_columns(self, part: dict) -> tuple[np.ndarray, np.ndarray]:
         """(U, sigma): the weakly active condensed rows' Jacobian rows and the weakly active
         bounds' unit vectors as the columns of U (nw x k), and their |lam|/slack."""
@@ -283,9 +287,8 @@ class _Point:
         z_lam = np.zeros((self.J.size1(), Z.shape[1]))
         z_lam[rows] = Z[nw:nw + len(rows)]
         # a condensed row's multiplier follows its slack: d lam = sigma d g
-        sig_g = np.where(_weak(self.sigma_g), factor, 1.0) * self.sigma_g
         Jc = self.J[cond.tolist(), :]
-        z_lam[cond] = sig_g[cond, None] * np.asarray(ca.mtimes(Jc, ca.DM(z_w)))
+        z_lam[cond] = self._sigma_g(factor)[cond, None] * np.asarray(ca.mtimes(Jc, ca.DM(z_w)))
         return z_w, z_lam, residual
 
 
@@ -344,7 +347,7 @@ def linear_solve(K: ca.DM, b: np.ndarray, orders: tuple = ("band", "amd"),
             break
         if not timing and best.residual <= RESIDUAL_TOL:
             break
-    return best.solution(), best.residual, seconds
+    return best.x, best.residual, seconds
 
 
 ORDERS = {"band": lambda sparsity: _remembered("band", sparsity, band_order),
@@ -448,9 +451,6 @@ class _Lu:
             self.residual = math.inf
             return
         self._measure()
-
-    def solution(self) -> np.ndarray:
-        return self.x
 
 
 class Product:
