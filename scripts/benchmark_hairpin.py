@@ -2,33 +2,64 @@
 
 Run:  OMP_NUM_THREADS=1 python scripts/benchmark_hairpin.py [--repeats 3]
 
-For each bundled free-speed problem and model: the build time (NLP + IPOPT set-up, from an
-empty cache), the median cold solve time over the repeats (each from the default start, the
-build cached), the iterations and the time per iteration, and the baseline timed in the same
-run: the same solves with the U-turn's MUMPS scaling (``solve.nlp.LIGHT_MUMPS``, which the
-free-speed NLPs used before ``FREE_SPEED_MUMPS``), its median and the ratio. Then a 7-point
-sweep of the entry speed (12 to 18 m/s) of the default hairpin, both models, in one process,
-with the one-way warm chain (``--strategy continuation``) and the default ``best``: seconds
-per point. The issue's target is a cold solve of the default hairpin <= 1 s per model;
-timings are of this machine, now: read them as figures, not as pass/fail.
+For each bundled free-speed problem and model: the in-memory build time (NLP + IPOPT set-up,
+from an empty cache), the median cold solve time over the repeats (each from the default
+start, the build cached), the iterations and the time per iteration, and the baseline timed
+in the same run, interleaved: the same NLP built without merging the collocation interval's
+common subexpressions (``Ocp.merge_subexpressions``, the free-speed NLPs before it), its
+build and median solve, and the ratios. Then a 7-point sweep of the entry speed (12 to 18
+m/s) of the default hairpin, both models, in one process, with the one-way warm chain
+(``--strategy continuation``) and the default ``best``: seconds per point. The issue's
+target is a cold solve of the default hairpin <= 1 s per model; timings are of this machine,
+now: read them as figures, not as pass/fail.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import casadi as ca  # noqa: E402
+import numpy as np  # noqa: E402
+
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.config import bundled_problems  # noqa: E402
 from uturn_ocp.models.registry import FREE_PAIR  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
+from uturn_ocp.transcription import Structure  # noqa: E402
 
 PROBLEMS = ("nvf_hairpin", "fs_ev_hairpin", "nvf_min_hairpin", "nvf_skidpad",
             "nvf_acceleration")
 TARGET = 1.0
+
+
+def unmerged(problem, model: str):
+    """The baseline: this problem's NLP without merged subexpressions, its IPOPT solver with
+    the cold option set, and the build time [s]."""
+    start = time.perf_counter()
+    structure = Structure.of(problem, model)
+    ocp = dataclasses.replace(structure.ocp(), merge_subexpressions=False)
+    tr = structure.method.transcribe(ocp)
+    options = nlp.ipopt_options(problem.solver, "cold", "free")
+    solver = ca.nlpsol("baseline", "ipopt", tr.nlp, options)
+    return tr, solver, time.perf_counter() - start
+
+
+def solve_baseline(problem, tr, solver) -> tuple[float, int, float]:
+    """One cold solve of the baseline from the default start: (seconds, iterations, T [s])."""
+    manoeuvre = tr.ocp.manoeuvre
+    _, guess = manoeuvre.reference(problem, tr.model)
+    P = tr.parameters(problem, manoeuvre.scales(problem, guess))
+    x0 = tr.start_point(P, manoeuvre.start(problem, guess))
+    start = time.perf_counter()
+    sol = solver(x0=x0, p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
+    seconds = time.perf_counter() - start
+    T = float(tr.sample(np.asarray(sol["x"]).ravel(), P)["t"][-1])
+    return seconds, int(solver.stats()["iter_count"]), T
 
 
 def main() -> None:
@@ -38,7 +69,8 @@ def main() -> None:
     paths = {p.stem: p for p in bundled_problems()}
     print(f"OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}, repeats={args.repeats}")
     print(f"{'problem':<18}{'model':<17}{'build s':>9}{'solve s':>9}{'iters':>7}"
-          f"{'ms/iter':>9}{'T [s]':>9}{'ok':>4}{'baseline s':>12}{'ratio':>7}")
+          f"{'ms/iter':>9}{'T [s]':>9}{'ok':>4}{'base build':>11}{'base solve':>11}"
+          f"{'base it':>8}{'dT':>9}{'build x':>8}{'solve x':>8}")
     for name in PROBLEMS:
         problem = uo.load_problem(paths[name])
         for model in FREE_PAIR:
@@ -46,19 +78,19 @@ def main() -> None:
             start = time.perf_counter()
             nlp.built(problem, model)
             build = time.perf_counter() - start
-            scaled = uo.override(problem, {"solver.ipopt.mumps_scaling":
-                                           nlp.LIGHT_MUMPS["mumps_scaling"]})
+            tr, solver, base_build = unmerged(problem, model)
             runs, base = [], []
             for _ in range(args.repeats):  # interleaved: the same load on both
                 runs.append(nlp.solve(problem, model))
-                base.append(nlp.solve(scaled, model))
+                base.append(solve_baseline(problem, tr, solver))
             solve = statistics.median(r.solve_time for r in runs)
-            baseline = statistics.median(r.solve_time for r in base)
-            ok = all(r.success for r in runs + base)
-            its = runs[0].iterations
+            baseline = statistics.median(b[0] for b in base)
+            ok = all(r.success for r in runs)
+            its, T = runs[0].iterations, runs[0].final_time
             print(f"{name:<18}{model:<17}{build:>9.3f}{solve:>9.3f}{its:>7}"
-                  f"{1e3 * solve / max(its, 1):>9.2f}{runs[0].final_time:>9.4f}"
-                  f"{'y' if ok else 'n':>4}{baseline:>12.3f}{solve / baseline:>7.2f}",
+                  f"{1e3 * solve / max(its, 1):>9.2f}{T:>9.4f}{'y' if ok else 'n':>4}"
+                  f"{base_build:>11.3f}{baseline:>11.3f}{base[0][1]:>8}"
+                  f"{T - base[0][2]:>9.1e}{build / base_build:>8.2f}{solve / baseline:>8.2f}",
                   flush=True)
     problem = uo.load_problem(paths["nvf_hairpin"])
     axis = uo.Axis.linspace("manoeuvre.entry_speed", 12.0, 18.0, 7)

@@ -17,7 +17,7 @@ from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.layout import Entry, Layout
 from .base import Ocp
-from .free_speed import CONTROL_WEIGHT, FINAL_TIME, FreeSpeed, initial_values
+from .free_speed import FINAL_TIME, FreeSpeed, initial_values
 
 START = ("s", "t", "n", "xi", "beta", "r", "delta")
 
@@ -37,11 +37,9 @@ class Acceleration(FreeSpeed):
         def entry(x, g, q):
             return [((x["V"] - q["entry_speed"]) / q["scale_V"], 0.0, 0.0)]
 
-        return Ocp(model=model, parameters=params, globals=FINAL_TIME, horizon=self.horizon(),
-                   initial=initial_values(model, START), final={}, signs=self.signs(model),
-                   terminal=self.final_time, path=self.on_road, nodes=self.on_road,
-                   objective=self.objective, control_weight=CONTROL_WEIGHT, manoeuvre=self,
-                   initial_constraints=entry)
+        return self.free_ocp(model, parameters=params, globals=FINAL_TIME,
+                             initial=initial_values(model, START), terminal=self.final_time,
+                             initial_constraints=entry)
 
     def fractions(self, problem: Problem, intervals: int) -> np.ndarray:
         """Graded towards the start, where the speed is low and changes fastest:

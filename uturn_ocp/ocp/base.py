@@ -75,6 +75,11 @@ q)`` (the first node) return :data:`Constraints`
     """The manoeuvre that made this OCP: its start point, scales and metrics."""
     initial_constraints: Callable[[dict, dict, dict], Constraints] = lambda x, g, q: []
     """Constraints on the states at the first node (non-zero start values, periodicity)."""
+    merge_subexpressions: bool = False
+    """Merge the common subexpressions of the collocation interval (``ca.cse``) before the
+    derivatives are built: the same equations with fewer operations (a faster build and
+    Hessian), rounded differently (docs/performance.md). Off for the constant-speed U-turn,
+    whose multi-start optimum moves with the rounding; on for the free-speed manoeuvres."""
 
     def __post_init__(self):
         for name, value in {**self.initial, **self.final}.items():

@@ -25,7 +25,7 @@ from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry, curvature, geometry
 from ..models.steady_state import SteadyState
 from ..models.tyres import TyreModel
-from .base import Horizon, Start
+from .base import Horizon, Ocp, Start
 
 CONTROL_WEIGHT = 1e-4
 """Weight of the mean squared scaled controls (steer rate, force rates) [-]: picks one of
@@ -78,6 +78,16 @@ class FreeSpeed:
     name: ClassVar[str] = "free"
 
     # --- pieces of the Ocp ------------------------------------------------------------------
+    def free_ocp(self, model: VehicleModel, **specific) -> Ocp:
+        """The Ocp with what every free-speed manoeuvre shares (the road horizon, the signs,
+        the footprint on the road at every point and node, minimum final time, the control
+        weight, merged subexpressions) and its ``specific`` fields: parameters, globals,
+        initial, terminal, initial_constraints."""
+        return Ocp(model=model, horizon=self.horizon(), final={}, signs=self.signs(model),
+                   path=self.on_road, nodes=self.on_road, objective=self.objective,
+                   control_weight=CONTROL_WEIGHT, manoeuvre=self, merge_subexpressions=True,
+                   **specific)
+
     @staticmethod
     def horizon() -> Horizon:
         return Horizon(free=False, length="road_length", variable="s", unit="m")

@@ -19,7 +19,7 @@ from ..models.blocks import G
 from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry
 from .base import Ocp, Start
-from .free_speed import CONTROL_WEIGHT, FINAL_TIME, FreeGuess, FreeSpeed, _mu
+from .free_speed import FINAL_TIME, FreeGuess, FreeSpeed, _mu
 
 PERIODIC = ("n", "xi", "V", "beta", "r", "delta", "F_drive", "F_brake")
 """States equal at the start and the end of the lap."""
@@ -50,11 +50,9 @@ class Skidpad(FreeSpeed):
         def terminal(x, g, q):
             return self.final_time(x, g, q) + same(x, g, q)
 
-        return Ocp(model=model, parameters=self.road_parameters(), globals=globals_,
-                   horizon=self.horizon(), initial={k: 0.0 for k in ("s", "t")}, final={},
-                   signs=self.signs(model), terminal=terminal, path=self.on_road,
-                   nodes=self.on_road, objective=self.objective,
-                   control_weight=CONTROL_WEIGHT, manoeuvre=self, initial_constraints=same)
+        return self.free_ocp(model, parameters=self.road_parameters(), globals=globals_,
+                             initial={k: 0.0 for k in ("s", "t")}, terminal=terminal,
+                             initial_constraints=same)
 
     @staticmethod
     def circle_radius(road: RoadGeometry) -> float:

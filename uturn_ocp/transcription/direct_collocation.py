@@ -577,10 +577,9 @@ def interval_function(method: DirectCollocation, ocp: Ocp, colloc: Collocation,
             constrain(expr, lower, upper)
     end = sum(colloc.D[r] * Xc[r] for r in range(d + 1))
     constrain((X1 * s_x - end) / s_x, 0, 0)
-    # no ca.cse here: it would save 15-20 % of the nlpsol build, but it changes the rounding
-    # of the Hessian (1e-13), which moves IPOPT's path and, from one bundled multi-start
-    # point, the local optimum it reaches (docs/performance.md)
     g = ca.vertcat(*rows)
+    if ocp.merge_subexpressions:  # not for the U-turn: its rounding moves a multi-start optimum
+        g = ca.cse(g)
     effort = frac * ca.sumsqr(U)
     F = ca.Function("interval", [X0, X1, Xc_, U, Z, T_scaled, G, frac, P], [g, effort],
                     ["X0", "X1", "Xc", "U", "Z", "T", "G", "fraction", "P"], ["g", "effort"])
