@@ -25,6 +25,8 @@ FREE = registry.FREE_PAIR
 AERO = {"vehicle.aero.drag_area": 1.2, "vehicle.aero.lift_area": 3.0,
         "vehicle.aero.balance_front": 0.45}
 """An FS car's aero package (C_d A, C_l A [m^2]), for the oracles with aero."""
+COMBINED_MF = {"tyre.combined.type": "magic_formula"}
+"""The combined-slip magic formula instead of the friction ellipse (its default values)."""
 
 
 # --- oracles written from the physics, with numpy only -----------------------------------------
@@ -180,8 +182,12 @@ def test_straight_running_follows_newton_in_distance():
 # --- the oracles ---------------------------------------------------------------------------------
 
 @pytest.mark.slow
-@pytest.mark.parametrize("changes", [{}, {**AERO, "vehicle.powertrain.driven": "all"}],
-                         ids=["nvf", "aero_all_wheel_drive"])
+@pytest.mark.parametrize("changes", [
+    {}, {**AERO, "vehicle.powertrain.driven": "all"},
+    # straight ahead (alpha = 0, G_xa = 1) the combined magic formula's traction limit is
+    # F_x0(kappa_peak) = lambda D(F_z), the ellipse's: the same oracle
+    {**AERO, "vehicle.powertrain.driven": "all", **COMBINED_MF}],
+    ids=["nvf", "aero_all_wheel_drive", "aero_all_wheel_drive_combined_mf"])
 def test_acceleration_time_is_the_limited_speed_ode(changes):
     problem = uo.load_problem(ACCEL, changes)
     T, V_end = acceleration_oracle(problem)
@@ -193,7 +199,8 @@ def test_acceleration_time_is_the_limited_speed_ode(changes):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("changes", [{}, AERO], ids=["nvf", "aero"])
+@pytest.mark.parametrize("changes", [{}, AERO, COMBINED_MF],
+                         ids=["nvf", "aero", "combined_mf"])
 def test_skidpad_lap_is_the_steady_circle(changes):
     problem = uo.load_problem(SKIDPAD, changes)
     road = geometry(problem)
@@ -389,3 +396,68 @@ def test_convergence_and_sweep_run_on_a_free_speed_problem(tmp_path, capsys):
     for name in FREE:
         light, heavy = (r["final_time"] for r in sweep.rows if r["model"] == name)
         assert heavy > light
+
+
+# --- the combined-slip magic formula ---------------------------------------------------------
+
+def test_the_combined_slip_magic_formula_needs_the_magic_formula_law():
+    with pytest.raises(uo.ProblemError) as info:
+        uo.load_problem(HAIRPIN, {**COMBINED_MF, "tyre.law": {
+            "type": "dugoff", "cornering_stiffness": 12.0, "slip_limit": 0.2}})
+    text = str(info.value)
+    assert "\n" not in text and info.value.path == "tyre.combined.type"
+    assert "'magic_formula'" in text and "'ellipse'" in text, text
+    with pytest.raises(uo.ProblemError) as info:
+        uo.load_problem(HAIRPIN, {**COMBINED_MF, "tyre.combined.kappa_peak": 0.0})
+    assert info.value.path == "tyre.combined.kappa_peak"
+
+
+@pytest.mark.parametrize("name", FREE)
+def test_the_combined_model_at_pure_slip_is_the_ellipse_model(name):
+    """With no longitudinal force the slip ratios are 0 and G_yk = 1: the combined model's
+    lateral forces are the ellipse model's; with a drive force the residual fixes kappa on
+    F_x = G_xa F_x0(kappa), and side slip lowers F_y below the pure-slip value."""
+    problem = uo.load_problem(HAIRPIN)
+    combined = uo.load_problem(HAIRPIN, COMBINED_MF)
+    plain = registry.build(name, TyreModel.of(problem.tyre))
+    model = registry.build(name, TyreModel.of(combined.tyre))
+    assert [e.name for e in model.z] == ["ax", "ay", "kappa_fl", "kappa_fr", "kappa_rl",
+                                         "kappa_rr"]
+    assert "ellipse" not in model.h.names and "ellipse" in plain.h.names
+    x = plain.x.pack({"s": 25.0, "n": 0.3, "xi": 0.1, "V": 10.0, "beta": -0.02, "r": 1.2,
+                      "delta": 0.12, "F_drive": 0.0, "F_brake": 0.0, "t": 2.0})
+    u = np.zeros(plain.u.size)
+    z = np.array([0.5, 9.0])
+    out0 = plain.evaluate(x[None], u[None], z[None], plain.param_values(problem))
+    zc = np.r_[z, np.zeros(4)]
+    out = model.evaluate(x[None], u[None], zc[None], model.param_values(combined))
+    y0, y = plain.y.columns(out0["y"]), model.y.columns(out["y"])
+    for w in ("fl", "fr", "rl", "rr"):
+        assert y[f"Fy_{w}"][0] == pytest.approx(y0[f"Fy_{w}"][0], rel=1e-14)
+    assert np.allclose(out["alg"][0, 2:], 0.0, atol=1e-14)
+    # a drive force: the rear slip ratios that carry it close the residual
+    x[plain.x.index("F_drive")] = 600.0
+    out = model.evaluate(x[None], u[None], zc[None], model.param_values(combined))
+    assert np.all(out["alg"][0, 4:] > 0)  # the rear tyres must slip to drive
+    kappa_r = model.solve_algebraic(zc, x, u, model.param_values(combined))[4:]
+    assert np.all((kappa_r > 0) & (kappa_r < combined.tyre.combined.kappa_peak))
+    zk = np.r_[z, 0.0, 0.0, kappa_r]
+    yk = model.y.columns(model.evaluate(x[None], u[None], zk[None],
+                                        model.param_values(combined))["y"])
+    assert abs(yk["Fy_rl"][0]) < abs(y0["Fy_rl"][0])
+
+
+@pytest.mark.slow
+def test_the_hairpin_solves_with_the_combined_slip_magic_formula():
+    problem = uo.load_problem(HAIRPIN, COMBINED_MF)
+    times = {}
+    for name in FREE:
+        r = uo.solve_robust(problem, name)
+        assert r.success, (name, r.status)
+        times[name] = r.final_time
+        traj = r.trajectory
+        limit = problem.tyre.combined.kappa_peak
+        for w in ("fl", "fr", "rl", "rr"):
+            assert np.max(np.abs(traj[f"kappa_{w}"])) <= limit * (1 + 1e-6)
+    assert times["four_wheel_free"] >= times["bicycle_free"]
+    assert times["bicycle_free"] >= point_mass_time(problem)

@@ -106,3 +106,36 @@ def test_tyre_model_symbolic_and_numeric_agree(path):
         assert D_sym == pytest.approx(D, rel=1e-12)
         assert F_sym == pytest.approx(F, rel=1e-7)  # Dugoff smooths |tan alpha| by 1e-8
         assert lim_sym == lim
+
+
+# --- combined slip (free speed) --------------------------------------------------------------
+
+COMBINED_Q = {"rbx1": 13.0, "rbx2": 9.7, "rcx1": 1.0, "rby1": 10.6, "rby2": 7.8, "rcy1": 1.06}
+
+
+def test_longitudinal_magic_formula_peaks_at_kappa_peak_and_inverts():
+    D_x, C_x, k_pk = 1800.0, 1.65, 0.1
+    kappa = np.linspace(0, 0.4, 400001)
+    F = np.asarray(tyres.longitudinal_magic_formula(kappa, D_x, C_x, k_pk)).ravel()
+    assert abs(kappa[np.argmax(F)] - k_pk) < 1e-5
+    assert F.max() == pytest.approx(D_x, rel=1e-12)
+    for share in (-0.9, -0.3, 0.0, 0.5, 0.9):
+        k = tyres.slip_ratio_of(share * D_x, D_x, C_x, k_pk)
+        assert abs(k) <= k_pk
+        assert float(tyres.longitudinal_magic_formula(k, D_x, C_x, k_pk)) == pytest.approx(
+            share * D_x, abs=1e-9 * D_x)
+
+
+def test_combined_weights_are_one_at_pure_slip_and_fall_with_the_other_slip():
+    alpha, kappa = math.radians(6), 0.08
+    G_xa, G_yk = (float(g) for g in tyres.combined_weights(0.0, kappa, COMBINED_Q))
+    assert G_xa == pytest.approx(1.0, abs=1e-15)  # no side slip: the full F_x0
+    G_xa, G_yk = (float(g) for g in tyres.combined_weights(alpha, 0.0, COMBINED_Q))
+    assert G_yk == pytest.approx(1.0, abs=1e-15)  # no slip ratio: the full F_y0
+    G_xa, G_yk = (float(g) for g in tyres.combined_weights(alpha, kappa, COMBINED_Q))
+    assert 0 < G_xa < 1 and 0 < G_yk < 1
+    # closed form of the cosine weighting functions
+    B_xa = 13.0 * math.cos(math.atan(9.7 * kappa))
+    assert G_xa == pytest.approx(math.cos(math.atan(B_xa * alpha)), rel=1e-14)
+    B_yk = 10.6 * math.cos(math.atan(7.8 * alpha))
+    assert G_yk == pytest.approx(math.cos(1.06 * math.atan(B_yk * kappa)), rel=1e-14)

@@ -223,7 +223,8 @@ class Verification:
 def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
     """{limit name: (worst excess in the limit's unit, its scale)} on the simulated grid:
     each path limit of the model, every tyre's load (a physical requirement whether or not the
-    model constrains it) and each limited state and control. ``values``: the NLP parameters
+    model constrains it) and each limited state, control and algebraic. ``values``: the NLP
+    parameters
     by name (the limits)."""
     out = {}
     for lim in model.path_limits:
@@ -235,7 +236,7 @@ def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
         out[lim.name] = (float(np.max(excess)), float(np.max(scale)))
     loads = np.column_stack([sim[f"Fz_{w}"] for w in WHEELS])
     out["wheel_load"] = (float(np.max(-loads)), values["m"] * G)
-    for layout in (model.x, model.u):
+    for layout in (model.x, model.u, model.z):
         for e in layout:
             if e.limit is not None:
                 bound = values[e.limit]

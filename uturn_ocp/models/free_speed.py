@@ -5,8 +5,10 @@ the controls, bounded by the rise times), split over the wheels by the driven ax
 differential: equal forces left and right) and the fixed brake balance. Each tyre gives
 F_x = d_i F_d - b_i F_b and the lateral force of the existing law at its own load; the
 friction ellipse (F_x / (lambda D))^2 + (F_y / D)^2 <= 1 is a path limit written without
-division. Loads carry the longitudinal transfer m a_x h / L, the downforce and (four-wheel
-model) the lateral transfer; a_x, a_y are algebraic. docs/model.md §13 states every equation.
+division. With the combined-slip magic formula (``tyre.combined``) the ellipse gives way to
+each tyre's slip ratio as an algebraic variable, F_x = G_xa F_x0(kappa) and F_y = G_yk F_y0.
+Loads carry the longitudinal transfer m a_x h / L, the downforce and (four-wheel
+model) the lateral transfer; a_x, a_y are algebraic. docs/model.md §14 states every equation.
 
 The time derivatives of the planar rigid body (V, beta, r) and of the curvilinear position
 (s, n, xi) are divided by ds/dt, so every state derivative is d/ds; time t is a state.
@@ -23,7 +25,7 @@ from .blocks import (G, WHEELS, cg_distances, downforce, drag, free_speed_loads,
                      wheel_shares)
 from .layout import Entry, Layout
 from .road import curvature, geometry
-from .tyres import TyreModel
+from .tyres import TyreModel, combined_weights, longitudinal_magic_formula
 
 STATES = Layout.of(
     Entry("s", "m", "distance along the road centre line (the independent variable)"),
@@ -49,20 +51,24 @@ CONTROLS = Layout.of(
 )
 ALGEBRAICS = Layout.of(Entry("ax", "m/s^2", "body-longitudinal acceleration"),
                        Entry("ay", "m/s^2", "body-lateral acceleration"))
+SLIP_RATIOS = Layout.of(*(Entry(f"kappa_{w}", "-", f"longitudinal slip ratio, {w} tyre",
+                                limit="kappa_peak", label=f"slip_ratio_{w}") for w in WHEELS))
+"""The combined-slip magic formula's extra algebraics: kappa of every tyre, within
++-kappa_peak (the stable side of F_x0)."""
 
 
 def _powertrain(problem):
     return problem.vehicle.powertrain
 
 
-def _drive_front(problem) -> float:
+def drive_front_share(problem) -> float:
     """Front share of the drive force: 0 (rear drive) or w_f (all four, by static load)."""
     return 0.0 if _powertrain(problem).driven == "rear" else problem.vehicle.weight_front
 
 
 def drive_force_max(problem) -> float:
     """Largest total drive force: the per-wheel limit over the largest wheel share [N]."""
-    front = _drive_front(problem)
+    front = drive_front_share(problem)
     largest_share = max(front, 1 - front) / 2
     return _powertrain(problem).max_drive_force / largest_share
 
@@ -77,7 +83,7 @@ VEHICLE = CHASSIS_PARAMS + STEER_PARAMS + Layout.of(
     Entry("c_rr", "-", "rolling-resistance coefficient", source="vehicle.rolling_resistance"),
     Entry("P_max", "W", "largest drive power", source="vehicle.powertrain.max_power"),
     Entry("drive_front", "-", "front share of the drive force",
-          source="vehicle.powertrain.driven", derive=_drive_front),
+          source="vehicle.powertrain.driven", derive=drive_front_share),
     Entry("F_drive_max", "N", "largest total drive force",
           source="vehicle.powertrain.max_drive_force", derive=drive_force_max),
     Entry("F_drive_rate_max", "N/s", "drive-force rate limit: F_drive_max / rise time",
@@ -139,14 +145,40 @@ def spatial(xdot_time: dict, V, course, n, kappa) -> tuple[dict, object]:
     return out, dt_ds
 
 
+def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
+    """Lateral forces (4,) of the tyres at slip angles ``alpha`` (4,) and loads ``Fz``, and the
+    residuals (4,) [N] of the longitudinal forces ``Fx`` the drive and brakes ask of them.
+
+    Friction ellipse: F_y = F_y0(alpha) and no residual (``kappa`` empty; the ellipse is a
+    path limit). Combined-slip magic formula: F_y = G_yk F_y0(alpha), and F_x - G_xa F_x0(kappa)
+    = 0 fixes each tyre's slip ratio (tyres.combined_weights)."""
+    Fy0 = [tyre.force(alpha[i], Fz[i], q) for i in range(4)]
+    if tyre.combined_kind == "ellipse":
+        return ca.vertcat(*Fy0), ca.SX(0, 1)
+    Fy, residual = [], []
+    for i in range(4):
+        G_xa, G_yk = combined_weights(alpha[i], kappa[i], q)
+        D_x = q["mu_ratio"] * tyre.grip(Fz[i], q)
+        Fx0 = longitudinal_magic_formula(kappa[i], D_x, q["mfx_shape"], q["kappa_peak"])
+        Fy.append(G_yk * Fy0[i])
+        residual.append(Fx[i] - G_xa * Fx0)
+    return ca.vertcat(*Fy), ca.vertcat(*residual)
+
+
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
                path_limits: tuple[PathLimit, ...] = LIMITS) -> VehicleModel:
     """The free-speed model with (``lateral``: four-wheel) or without the lateral load
-    transfer. Every other term is shared, so the two isolate the paper's effect."""
-    params = PARAMS + tyre.params
+    transfer. Every other term is shared, so the two isolate the paper's effect. With the
+    combined-slip magic formula (``tyre.combined_kind``) the slip ratios are algebraics and
+    the friction ellipse is not a path limit."""
+    combined = tyre.combined_kind != "ellipse"
+    params = PARAMS + tyre.params + tyre.combined_params
+    algebraics = ALGEBRAICS + SLIP_RATIOS if combined else ALGEBRAICS
+    if combined:
+        path_limits = tuple(lim for lim in path_limits if lim is not ELLIPSE)
     x, xs = STATES.symbols("x")
     u, us = CONTROLS.symbols("u")
-    z, zs = ALGEBRAICS.symbols("z")
+    z, zs = algebraics.symbols("z")
     p, q = params.symbols("p")
     V, beta, r, delta, n, xi = (xs[k] for k in ("V", "beta", "r", "delta", "n", "xi"))
     ax, ay = zs["ax"], zs["ay"]
@@ -156,7 +188,9 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     alpha_f, alpha_r = slip_angles(xs, {**q, "V": V})
     Fx = wheel_shares(q["drive_front"]) * xs["F_drive"] \
         - wheel_shares(q["brake_front"]) * xs["F_brake"]
-    Fy = ca.vertcat(*[tyre.force(alpha_f if i < 2 else alpha_r, Fz[i], q) for i in range(4)])
+    kappa = [zs[e.name] for e in SLIP_RATIOS] if combined else []
+    Fy, slip_residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx, kappa,
+                                    q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     Fxf, Fxr, Fyf, Fyr = Fx[0] + Fx[1], Fx[2] + Fx[3], Fy[0] + Fy[1], Fy[2] + Fy[3]
     resist = drag(V, q) + q["c_rr"] * (m * G + downforce(V, q))
@@ -173,10 +207,12 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
                 "F_drive": us["F_drive_rate"], "F_brake": us["F_brake_rate"]}
     per_s, _ = spatial(per_time, V, course, n, kappa)
     xdot = STATES.stack(per_s)
-    alg = ca.vertcat(ax - FX / m, ay - FY / m)
-
     lam = q["mu_ratio"]
     ref = lam * m * G / 4
+    # the slip-ratio residuals in units of (lambda m g / 4), times kappa_peak: the
+    # transcription divides each algebraic equation by its variable's scale
+    alg = ca.vertcat(ax - FX / m, ay - FY / m,
+                     slip_residual * (q["kappa_peak"] / ref if combined else 1.0))
     limits = {
         "slip": (ca.vertcat(alpha_f, alpha_r) / tyre.slip_limit(q), tyre.slip_limit(q)),
         "ellipse": ((Fx * Fx + lam * lam * (Fy * Fy - D * D)) / (ref * ref), 1.0),
@@ -194,6 +230,6 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     f = ca.Function(name, [x, u, z, p], [xdot, alg, h, h_scale, y],
                     ["x", "u", "z", "p"], ["xdot", "alg", "h", "h_scale", "y"])
     assert not f.has_free()
-    return VehicleModel(name, tyre, STATES, CONTROLS, ALGEBRAICS, params, OUTPUTS,
+    return VehicleModel(name, tyre, STATES, CONTROLS, algebraics, params, OUTPUTS,
                         tuple(path_limits), f, traits={"speed": "free", "lateral": lateral})
 

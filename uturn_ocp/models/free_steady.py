@@ -1,12 +1,13 @@
 """The steady free-speed circle: the largest speed V_ss(R) at which a car holds a circle of
-radius R with drag and rolling resistance balanced by the drive force, every tyre inside its
-friction ellipse (the skidpad's oracle, and the scales of the free-speed manoeuvres).
+radius R with drag and rolling resistance balanced by the drive force, every tyre within its
+combined grip (the friction ellipse, or the combined-slip magic formula with the slip ratios
+as further unknowns): the skidpad's oracle, and the scales of the free-speed manoeuvres.
 
 The equilibrium is written here from the forces, not through the model's state derivatives:
 along the path F_X cos beta + F_Y sin beta = 0 (body forces, resistance included), normal to
 it -F_X sin beta + F_Y cos beta = m V^2 / R, yaw moment 0, r = V / R, a_x = F_X / m and
-a_y = F_Y / m closing the load loop. It shares only the loads (``blocks``) and the tyre law
-with the free-speed models.
+a_y = F_Y / m closing the load loop. It shares only the loads (``blocks``) and the tyre
+forces (``free_speed.tyre_forces``) with the free-speed models.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ import numpy as np
 from .base import VehicleModel
 from .blocks import (G, cg_distances, downforce, drag, free_speed_loads, slip_angles,
                      wheel_shares)
+from .free_speed import SLIP_RATIOS, tyre_forces
 from .layout import Entry, Layout
 
 UNKNOWNS = Layout.of(Entry("V", "m/s"), Entry("beta", "rad"), Entry("delta", "rad"),
@@ -50,14 +52,16 @@ class SteadyCircle:
 
 
 def _forces(model: VehicleModel, v: dict, q: dict, R):
-    """Tyre forces, loads, slip angles and body force sums of the circle ``v``."""
+    """Tyre forces, loads, slip angles, slip-ratio residuals and body force sums of the circle
+    ``v``."""
     V, beta, delta = v["V"], v["beta"], v["delta"]
     lateral = model.traits.get("lateral", False)
     Fz = free_speed_loads(v["ax"], v["ay"], V, q, lateral)
     alpha_f, alpha_r = slip_angles({"beta": beta, "r": V / R, "delta": delta}, {**q, "V": V})
     tyre = model.tyre
     Fx = wheel_shares(q["drive_front"]) * v["F_drive"]
-    Fy = ca.vertcat(*[tyre.force(alpha_f if i < 2 else alpha_r, Fz[i], q) for i in range(4)])
+    kappa = [v[e.name] for e in SLIP_RATIOS if e.name in v]
+    Fy, residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx, kappa, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     Fxf, Fxr, Fyf, Fyr = Fx[0] + Fx[1], Fx[2] + Fx[3], Fy[0] + Fy[1], Fy[2] + Fy[3]
     resist = drag(V, q) + q["c_rr"] * (q["m"] * G + downforce(V, q))
@@ -65,70 +69,101 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
     FY = Fxf * ca.sin(delta) + Fyf * ca.cos(delta) + Fyr - resist * ca.sin(beta)
     a, b = cg_distances(q)
     Mz = a * (Fxf * ca.sin(delta) + Fyf * ca.cos(delta)) - b * Fyr
-    return dict(Fz=Fz, Fx=Fx, Fy=Fy, D=D, FX=FX, FY=FY, Mz=Mz,
+    return dict(Fz=Fz, Fx=Fx, Fy=Fy, D=D, FX=FX, FY=FY, Mz=Mz, residual=residual,
                 alpha=ca.vertcat(alpha_f, alpha_r))
+
+
+def _unknowns(model: VehicleModel) -> Layout:
+    """UNKNOWNS, and the slip ratios with the combined-slip magic formula."""
+    return UNKNOWNS + SLIP_RATIOS if model.tyre.combined_kind != "ellipse" else UNKNOWNS
 
 
 @lru_cache(maxsize=None)
 def _solver(model: VehicleModel):
-    w = ca.SX.sym("w", UNKNOWNS.size)
-    v = {name: w[i] * _SCALE[name] for i, name in enumerate(UNKNOWNS.names)}
+    """(IPOPT solver, lbg, ubg, {block name: slice of g}) of the fastest circle."""
+    unknowns = _unknowns(model)
+    w = ca.SX.sym("w", unknowns.size)
     p, q = model.p.symbols("p")
+    scale = {**_SCALE, **{e.name: q["kappa_peak"] for e in SLIP_RATIOS
+                          if e.name in unknowns.names}}
+    v = {name: w[i] * scale[name] for i, name in enumerate(unknowns.names)}
     R = ca.SX.sym("R")
     f = _forces(model, v, q, R)
     m, V, beta = q["m"], v["V"], v["beta"]
     mg = m * G
     lam = q["mu_ratio"]
-    ellipse = (f["Fx"] ** 2 + lam ** 2 * (f["Fy"] ** 2 - f["D"] ** 2)) / (lam * mg / 4) ** 2
-    g = ca.vertcat((v["ax"] - f["FX"] / m) / G, (v["ay"] - f["FY"] / m) / G,
-                   (f["FX"] * ca.cos(beta) + f["FY"] * ca.sin(beta)) / mg,
-                   (f["FY"] * ca.cos(beta) - f["FX"] * ca.sin(beta) - m * V * V / R) / mg,
-                   f["Mz"] / (mg * q["L"]),
-                   ellipse, f["alpha"] / model.tyre.slip_limit(q), f["Fz"] / mg,
-                   v["F_drive"] * V / q["P_max"], v["F_drive"] / q["F_drive_max"],
-                   v["delta"] / q["delta_max"])
-    lbg = np.r_[np.zeros(5), np.full(4, -np.inf), -1, -1, np.zeros(4), -np.inf, 0, -1]
-    ubg = np.r_[np.zeros(5), np.zeros(4), 1, 1, np.full(4, np.inf), 1, 1, 1]
+    equilibrium = ca.vertcat((v["ax"] - f["FX"] / m) / G, (v["ay"] - f["FY"] / m) / G,
+                             (f["FX"] * ca.cos(beta) + f["FY"] * ca.sin(beta)) / mg,
+                             (f["FY"] * ca.cos(beta) - f["FX"] * ca.sin(beta)
+                              - m * V * V / R) / mg,
+                             f["Mz"] / (mg * q["L"]))
+    blocks = [("equilibrium", equilibrium, 0.0, 0.0)]
+    if unknowns is UNKNOWNS:  # the friction ellipse
+        blocks.append(("grip", (f["Fx"] ** 2 + lam ** 2 * (f["Fy"] ** 2 - f["D"] ** 2))
+                       / (lam * mg / 4) ** 2, -np.inf, 0.0))
+    else:  # F_x = G_xa F_x0(kappa) at every tyre; |kappa| <= kappa_peak by the bounds on w
+        blocks.append(("slip_ratio", f["residual"] / (lam * mg / 4), 0.0, 0.0))
+    blocks += [("slip", f["alpha"] / model.tyre.slip_limit(q), -1.0, 1.0),
+               ("load", f["Fz"] / mg, 0.0, np.inf),
+               ("power", v["F_drive"] * V / q["P_max"], -np.inf, 1.0),
+               ("drive", v["F_drive"] / q["F_drive_max"], 0.0, 1.0),
+               ("steer", v["delta"] / q["delta_max"], -1.0, 1.0)]
+    rows, start = {}, 0
+    for name, expr, _, _ in blocks:
+        rows[name] = slice(start, start + expr.numel())
+        start += expr.numel()
+    g = ca.vertcat(*[expr for _, expr, _, _ in blocks])
+    lbg = np.concatenate([np.full(expr.numel(), lo) for _, expr, lo, _ in blocks])
+    ubg = np.concatenate([np.full(expr.numel(), hi) for _, expr, _, hi in blocks])
     nlp = {"x": w, "p": ca.vertcat(p, R), "f": -w[0], "g": g}
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-12}
-    return ca.nlpsol(f"steady_circle_{model.name}", "ipopt", nlp, opts), lbg, ubg
+    return ca.nlpsol(f"steady_circle_{model.name}", "ipopt", nlp, opts), lbg, ubg, rows
 
 
 def steady_circle(problem, model: VehicleModel, radius: float) -> SteadyCircle:
     """The fastest steady circle of CG radius ``radius`` [m] (left turn) of a free-speed
     ``model``; ``success`` False (nan values) if IPOPT finds none."""
-    solver, lbg, ubg = _solver(model)
+    solver, lbg, ubg, rows = _solver(model)
+    unknowns = _unknowns(model)
     p = model.param_values(problem)
     q = model.p.unpack(p)
     Nf = q["wf"] * q["m"] * G / 2
     mu = float(model.tyre.grip(Nf, q)) / Nf
+    # |kappa| <= kappa_peak as bounds on the scaled slip ratios (the rest in g)
+    lbw = np.array([-1.0 if n.startswith("kappa_") else -np.inf for n in unknowns.names])
     for level in (0.8, 0.4):
         V0 = math.sqrt(level * mu * G * radius)
         x0 = {"V": V0, "beta": 0.0, "delta": min(q["L"] / radius, 0.5 * q["delta_max"]),
               "F_drive": 0.02 * q["m"] * G, "ax": 0.0, "ay": V0 * V0 / radius}
-        w0 = np.array([x0[n] / _SCALE[n] for n in UNKNOWNS.names])
-        sol = solver(x0=w0, p=np.r_[p, radius], lbg=lbg, ubg=ubg)
+        w0 = np.array([x0[n] / _SCALE[n] if n in x0 else 0.0 for n in unknowns.names])
+        sol = solver(x0=w0, p=np.r_[p, radius], lbg=lbg, ubg=ubg, lbx=lbw, ubx=-lbw)
         if solver.stats()["success"]:
             break
     else:
         nan = math.nan
         return SteadyCircle(False, radius, nan, nan, nan, nan, nan, nan, (nan,) * 4, "unknown")
     w = np.asarray(sol["x"]).ravel()
-    v = {name: float(w[i] * _SCALE[name]) for i, name in enumerate(UNKNOWNS.names)}
+    scale = {**_SCALE, **{e.name: q.get("kappa_peak") for e in SLIP_RATIOS}}
+    v = {name: float(w[i] * scale[name]) for i, name in enumerate(unknowns.names)}
     g = np.asarray(sol["g"]).ravel()
     Fz = tuple(float(val) for val in np.asarray(_forces(model, v, q, radius)["Fz"]).ravel())
     return SteadyCircle(True, radius, v["V"], v["beta"], v["delta"], v["F_drive"], v["ax"],
-                        v["ay"], Fz, _limit(g, v, q))
+                        v["ay"], Fz, _limit({k: g[s] for k, s in rows.items()}))
 
 
-def _limit(g: np.ndarray, v: dict, q: dict) -> str:
-    """What holds the circle's speed: steer, a lifted wheel, power, or the grip of an axle."""
+def _limit(g: dict) -> str:
+    """What holds the circle's speed: steer, a lifted wheel, power, or the grip of an axle
+    (the larger friction-ellipse value of its tyres; with the combined-slip magic formula,
+    the larger slip-angle use |alpha| / alpha_lim)."""
     tol = 1e-5
-    if abs(g[-1]) >= 1 - tol:
+    if abs(g["steer"][0]) >= 1 - tol:
         return "steer_limit"
-    if np.min(g[11:15]) <= tol:
+    if np.min(g["load"]) <= tol:
         return "wheel_lift"
-    if g[15] >= 1 - tol:
+    if g["power"][0] >= 1 - tol:
         return "power"
-    front, rear = max(g[5], g[6]), max(g[7], g[8])
+    if "grip" in g:
+        front, rear = max(g["grip"][:2]), max(g["grip"][2:])
+    else:
+        front, rear = abs(g["slip"][0]), abs(g["slip"][1])
     return "front_grip" if front >= rear else "rear_grip"

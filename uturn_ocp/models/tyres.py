@@ -121,6 +121,51 @@ def dugoff(alpha, Fz, D, c_alpha):
     return ca.if_else(q <= D, C_alpha * tan_a, saturated)
 
 
+# --- combined slip (free speed) -----------------------------------------------------------
+
+def longitudinal_magic_formula(kappa, D_x, C_x, kappa_peak):
+    """Pure longitudinal slip: F_x0 = D_x sin(C_x atan(B_x kappa)), B_x = tan(pi/(2 C_x)) /
+    kappa_peak [N]: the peak D_x at kappa = kappa_peak for every load."""
+    B_x = ca.tan(math.pi / (2 * C_x)) / kappa_peak
+    return D_x * ca.sin(C_x * ca.atan(B_x * kappa))
+
+
+def slip_ratio_of(F_x, D_x, C_x, kappa_peak, share: float = 0.95):
+    """The slip ratio of ``F_x`` on the pure longitudinal curve, |F_x| capped at ``share`` of
+    D_x (numpy; a start point) [-]."""
+    B_x = math.tan(math.pi / (2 * C_x)) / kappa_peak
+    ratio = np.clip(np.asarray(F_x, float) / np.asarray(D_x, float), -share, share)
+    return np.tan(np.arcsin(ratio) / C_x) / B_x
+
+
+def combined_weights(alpha, kappa, q: dict):
+    """The magic formula's cosine weighting functions (E = 0, no shifts):
+    G_xa = cos(r_Cx1 atan(B_xa alpha)), B_xa = r_Bx1 cos(atan(r_Bx2 kappa)), and
+    G_yk = cos(r_Cy1 atan(B_yk kappa)), B_yk = r_By1 cos(atan(r_By2 alpha)); both 1 at pure
+    slip. Returns (G_xa, G_yk) [-]."""
+    B_xa = q["rbx1"] * ca.cos(ca.atan(q["rbx2"] * kappa))
+    B_yk = q["rby1"] * ca.cos(ca.atan(q["rby2"] * alpha))
+    return (ca.cos(q["rcx1"] * ca.atan(B_xa * alpha)),
+            ca.cos(q["rcy1"] * ca.atan(B_yk * kappa)))
+
+
+COMBINED = {
+    "ellipse": (),
+    "magic_formula": (
+        Entry("mfx_shape", "-", "longitudinal shape factor C_x", source="tyre.combined.shape"),
+        Entry("kappa_peak", "-", "slip ratio of the peak longitudinal force",
+              source="tyre.combined.kappa_peak"),
+        Entry("rbx1", "-", "G_xa: r_Bx1", source="tyre.combined.rbx1"),
+        Entry("rbx2", "-", "G_xa: r_Bx2", source="tyre.combined.rbx2"),
+        Entry("rcx1", "-", "G_xa: r_Cx1", source="tyre.combined.rcx1"),
+        Entry("rby1", "-", "G_yk: r_By1", source="tyre.combined.rby1"),
+        Entry("rby2", "-", "G_yk: r_By2", source="tyre.combined.rby2"),
+        Entry("rcy1", "-", "G_yk: r_Cy1", source="tyre.combined.rcy1")),
+}
+"""Combined-grip type -> its parameters (the free-speed models' own: the constant-speed ones
+have no longitudinal force)."""
+
+
 # --- a tyre: one grip curve and one force law, parameterised -------------------------------
 
 def _table_params(n_points: int) -> tuple[Entry, ...]:
@@ -180,12 +225,20 @@ class TyreModel:
     grip_kind: str
     law_kind: str
     n_table: int = 0
+    combined_kind: str = "ellipse"
+    """How longitudinal and lateral grip combine at free speed (``COMBINED``)."""
 
     @classmethod
     def of(cls, tyre: Tyre) -> "TyreModel":
         """The structure of a validated ``tyre`` section."""
         grip = tyre.grip
-        return cls(grip.type, tyre.law.type, len(grip.fz) if isinstance(grip, GripTable) else 0)
+        return cls(grip.type, tyre.law.type, len(grip.fz) if isinstance(grip, GripTable) else 0,
+                   tyre.combined.type)
+
+    @property
+    def combined_params(self) -> Layout:
+        """The parameters of the combined-grip model (none for the ellipse)."""
+        return Layout(COMBINED[self.combined_kind])
 
     @property
     def params(self) -> Layout:

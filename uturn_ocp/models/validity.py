@@ -45,12 +45,22 @@ def check(problem: Problem, source: str = "<problem>",
     ``override_source``), the value and the bound, and the other keys involved."""
     changed = list(overrides or ())
     try:
+        _check_combined(problem)
         _check_free_speed(problem)
         _check_grip(problem, changed)
     except ProblemError as exc:
         blamed = exc.path in changed
         raise exc.with_source(override_source if blamed else source) from None
     return problem
+
+
+def _check_combined(problem: Problem) -> None:
+    """The combined-slip magic formula weights the magic formula's pure-slip forces."""
+    tyre = problem.tyre
+    if tyre.combined.type == "magic_formula" and tyre.law.type != "magic_formula":
+        raise ProblemError("tyre.combined.type", tyre.combined.type,
+                           f"needs tyre.law.type 'magic_formula' (got {tyre.law.type!r}); use "
+                           "'ellipse' with this law")
 
 
 def _check_free_speed(problem: Problem) -> None:

@@ -24,7 +24,8 @@ from ..models.free_steady import SteadyCircle, steady_circle
 from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry, curvature, geometry
 from ..models.steady_state import SteadyState
-from ..models.tyres import TyreModel
+from ..models.free_speed import drive_front_share
+from ..models.tyres import TyreModel, slip_ratio_of
 from .base import Horizon, Ocp, Start
 
 CONTROL_WEIGHT = 1e-4
@@ -277,7 +278,7 @@ class FreeSpeed:
 
         def algebraics(s):
             V, a_t, F, k, w = along(s)
-            return {"ax": a_t, "ay": V * V * k}
+            return {"ax": a_t, "ay": V * V * k, **slip_ratios(problem, F)}
 
         def controls(s_mesh):
             mid = 0.5 * (s_mesh[:-1] + s_mesh[1:])
@@ -327,6 +328,30 @@ class FreeSpeed:
         out["peak_grip_use"] = float(max(np.max(g) for g in grips))
         out["max_power"] = float(np.max(trajectory.get("power", [np.nan])))
         return out
+
+
+def slip_ratios(problem: Problem, F) -> dict:
+    """``{kappa_<wheel>: (n,)}`` of a start with total longitudinal force ``F`` (n,) [N]: each
+    tyre's share of the drive (F > 0) or brake force on the pure longitudinal magic formula at
+    its static load (zeros with the friction ellipse, whose models have no slip ratios) [-]."""
+    F = np.asarray(F, float)
+    combined = problem.tyre.combined
+    if combined.type != "magic_formula":
+        return {f"kappa_{w}": 0 * F for w in WHEELS}
+    v = problem.vehicle
+    tyre = TyreModel.of(problem.tyre)
+    values = {e.name: e.value(problem) for e in tyre.params}
+    loads = static_loads({"m": v.mass, "wf": v.weight_front})
+    drive, brake = drive_front_share(problem), v.brakes.balance_front
+    out = {}
+    for i, w in enumerate(WHEELS):
+        front = i < 2
+        share = np.where(F >= 0, drive if front else 1 - drive,
+                         brake if front else 1 - brake) / 2
+        D_x = problem.tyre.grip.longitudinal_ratio * float(tyre.grip(loads[0 if front else 1],
+                                                                        values))
+        out[f"kappa_{w}"] = slip_ratio_of(share * F, D_x, combined.shape, combined.kappa_peak)
+    return out
 
 
 def _steady_state(circle: SteadyCircle | None) -> SteadyState:
