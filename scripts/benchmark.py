@@ -11,7 +11,9 @@ Sections (every case interleaved with the ones it is compared with, A B A B ...,
    cold option set with mu_init 1e-3 (measured, not adopted);
 3. warm re-solve of a sweep step (400 -> 405 kg, warm from the 400 kg optimum);
 4. ``python -m uturn_ocp solve`` end to end (both models, wall time of the process), in
-   memory and with ``UTURN_OCP_COMPILED=1``, beside the bare ``import uturn_ocp``;
+   memory and with ``UTURN_OCP_COMPILED=1``, each with the default (the models side by side
+   in forked processes) and with ``--jobs 1`` (one after the other, the baseline), beside
+   the bare ``import uturn_ocp``;
 5. growth: cold solve time at N = 20 .. 320 (in memory), the fitted exponent;
 6. side by side, each run a fresh process, build + solve: this tool (in memory and
    compiled), a plain CasADi Opti script (scripts/baseline_opti.py) and rockit
@@ -40,6 +42,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import uturn_ocp as uo  # noqa: E402
+from uturn_ocp.cli import usable_cores  # noqa: E402
 from uturn_ocp.solve import compiled, nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
 
@@ -177,23 +180,26 @@ def wall(cmd, env=None) -> float:
 def end_to_end(repeats: int, with_compiled: bool) -> None:
     base_env = dict(os.environ, OMP_NUM_THREADS="1")
     base_env.pop(compiled.ENV, None)
+    solve = [sys.executable, "-m", "uturn_ocp", "solve"]
+    one = [*solve, "--jobs", "1"]  # the baseline: the models one after the other
     cases = {"import uturn_ocp": lambda: wall([sys.executable, "-c", "import uturn_ocp"],
                                               base_env),
-             "solve, in memory": lambda: wall([sys.executable, "-m", "uturn_ocp", "solve"],
-                                              base_env)}
+             "solve --jobs 1, in memory": lambda: wall(one, base_env),
+             "solve, in memory": lambda: wall(solve, base_env)}
     if with_compiled:
         env = dict(base_env, **{compiled.ENV: "1"})
-        cases["solve, compiled"] = lambda: wall([sys.executable, "-m", "uturn_ocp", "solve"],
-                                                env)
+        cases["solve --jobs 1, compiled"] = lambda: wall(one, env)
+        cases["solve, compiled"] = lambda: wall(solve, env)
     runs = interleave(cases, repeats)
-    base = med(runs["solve, in memory"])
+    base = med(runs["solve --jobs 1, in memory"])
     print(f"\n4. python -m uturn_ocp solve (both models, bundled problem), wall time; "
-          f"median of {repeats}")
+          f"median of {repeats}; the default solves the models side by side (one forked "
+          f"process each, {usable_cores()} cores usable), --jobs 1 one after the other")
     for k, ts in runs.items():
         t = med(ts)
         tail = "" if k.startswith("import") else \
             f"   target {TARGETS['end_to_end']} s: {verdict(t, TARGETS['end_to_end'])}"
-        print(f"   {k:<18}{t:8.3f} s  ratio {t / base:5.2f}{tail}")
+        print(f"   {k:<27}{t:8.3f} s  ratio {t / base:5.2f}{tail}")
 
 
 # --- 5: growth ------------------------------------------------------------------------------------

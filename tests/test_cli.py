@@ -94,3 +94,33 @@ def test_solver_failure_exits_1_with_the_ipopt_status():
 def test_plot_without_out_is_bad_input():
     proc = run("solve", "--plot")
     assert proc.returncode == 2 and "--out" in proc.stderr
+
+
+@pytest.mark.slow
+def test_models_side_by_side_give_the_results_one_after_the_other_does():
+    """``--jobs 2`` solves the two models in forked processes: every number but the times is
+    the one of ``--jobs 1``."""
+    one, two = (run("solve", *FAST, "--json", "--jobs", jobs) for jobs in ("1", "2"))
+    assert one.returncode == 0 and two.returncode == 0, one.stderr + two.stderr
+    timing = {"solve_time", "build_time", "total_solve_time", "wall_time"}
+
+    def numbers(x, path=""):
+        if isinstance(x, dict):
+            for k, v in x.items():
+                if k not in timing:
+                    yield from numbers(v, f"{path}.{k}")
+        elif isinstance(x, list):
+            for i, v in enumerate(x):
+                yield from numbers(v, f"{path}[{i}]")
+        else:
+            yield path, x
+
+    a, b = dict(numbers(json.loads(one.stdout))), dict(numbers(json.loads(two.stdout)))
+    assert a.keys() == b.keys()
+    assert [k for k in a if a[k] != b[k] and a[k] == a[k]] == []  # nan != nan aside
+
+
+def test_bad_jobs_is_one_line_exit_2():
+    proc = run("solve", "--jobs", "0")
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "--jobs" in proc.stderr, proc.stderr

@@ -277,3 +277,22 @@ def test_two_axes_give_contour_maps(tmp_path):
         "R_eff bicycle [m]", "R_eff four-wheel [m]", "R_eff four-wheel / bicycle [-]"]
     paths = sweep_plots.write_all(grid, tmp_path)
     assert paths == [tmp_path / "sweep_contours.png"] and paths[0].stat().st_size > 10_000
+
+
+def _pid_and_square(x):
+    return os.getpid(), x * x
+
+
+def _fails(x):
+    raise ValueError(f"task {x} failed")
+
+
+def test_side_by_side_runs_tasks_in_forked_processes_in_order():
+    from uturn_ocp.studies.executors import side_by_side
+    out = side_by_side(_pid_and_square, [(k,) for k in range(5)], jobs=2)
+    assert [sq for _, sq in out] == [0, 1, 4, 9, 16]
+    assert os.getpid() not in {pid for pid, _ in out}  # not in this process
+    assert side_by_side(_pid_and_square, [(3,)], jobs=2) == [(os.getpid(), 9)]  # one task
+    assert side_by_side(_pid_and_square, [(1,), (2,)], jobs=1)[1] == (os.getpid(), 4)
+    with pytest.raises(ValueError, match="task 0 failed"):  # the first, in task order
+        side_by_side(_fails, [(0,), (1,)], jobs=2)

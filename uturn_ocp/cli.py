@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -193,6 +194,9 @@ def _add_solve(sub) -> None:
     s.add_argument("--sensitivities", action="store_true",
                    help="derivatives of T, R_eff and W with respect to every design value, "
                    "from the KKT system of each solution (docs/sensitivities.md)")
+    s.add_argument("--jobs", type=int, default=None, metavar="J",
+                   help="processes that solve the models side by side (default: one per "
+                   "model, up to the CPU cores this process may use; 1: one after the other)")
     s.add_argument("--verify", action="store_true",
                    help="re-integrate each solution with IDAS and check it (exit 1 if it fails)")
     s.add_argument("--verify-tol", type=float, default=POSITION_TOL, metavar="METRES",
@@ -202,19 +206,30 @@ def _add_solve(sub) -> None:
     s.set_defaults(run=_solve)
 
 
+def usable_cores() -> int:
+    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def _solve(args) -> int:
     _needs_out(args, "the figures")
     for option, value in (("--verify-tol", args.verify_tol),
                           ("--verify-heading-tol", args.verify_heading_tol)):
         if not (value > 0 and value < float("inf")):
             raise ProblemError(option, value, "must be a finite number > 0", COMMAND_LINE)
+    if args.jobs is not None and args.jobs < 1:
+        raise ProblemError("--jobs", args.jobs, "must be an integer >= 1", COMMAND_LINE)
     overrides = _overrides(args, args.intervals)
     problem = _load(args, overrides)
     if args.out is not None:
         prepare_directory(args.out)
     results = workflows.solve_models(problem, _models(args, problem), starts=args.starts,
                                      refine=args.refine or None,
-                                     sensitivities=args.sensitivities)
+                                     sensitivities=args.sensitivities,
+                                     jobs=args.jobs or usable_cores())
     checks = workflows.verify_all(results, problem, position_tol=args.verify_tol,
                                   heading_tol=args.verify_heading_tol) if args.verify else {}
     summary = report(problem.name, results, checks, overrides)

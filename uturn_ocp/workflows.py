@@ -20,6 +20,7 @@ from .models import PAIR, registry, validity
 from .ocp.base import Start
 from .solve import nlp, refinement, strategies
 from .studies import run as run_sweep
+from .studies.executors import side_by_side
 
 __all__ = ["load_problem", "override", "solve", "solve_robust", "solve_models",
            "default_models", "verify", "verify_all", "run_sweep"]
@@ -78,7 +79,7 @@ def default_models(problem: Problem) -> tuple[str, str]:
 
 def solve_models(problem: Problem, models=None, intervals: int | None = None,
                  starts: int = strategies.DEFAULT_STARTS, refine: bool | None = None,
-                 sensitivities: bool = False) -> dict:
+                 sensitivities: bool = False, jobs: int = 1) -> dict:
     """{model name: Result} for each requested model (None: the manoeuvre's pair,
     :func:`default_models`): the best of the first ``starts`` start points
     (``solve.strategies.solve_starts``; for the U-turn the default two are the circle and the
@@ -87,19 +88,26 @@ def solve_models(problem: Problem, models=None, intervals: int | None = None,
     ``transcription.refine``): then adaptive mesh refinement from that solution
     (``solve.refinement.refine``). ``sensitivities``: ``Result.sensitivities``, the derivatives
     of T, R_eff and W with respect to every design value from the KKT system of the final
-    solution (``analysis.sensitivity``; None for a failed solve).
+    solution (``analysis.sensitivity``; None for a failed solve). ``jobs`` > 1: the models
+    solve side by side in up to that many forked processes (``studies.executors.
+    side_by_side``; the same results, and this process's NLP caches stay as they were).
     """
     refine = problem.transcription.refine if refine is None else refine
     models = default_models(problem) if models is None else models
     strategies.check_starts(starts)
     for m in models:
         registry.info(m)
-    out = {}
-    for m in models:
-        solution = strategies.solve_starts(problem, m, starts, intervals)
-        if refine and solution.success:
-            solution = refinement.refine(problem, m, first=solution, starts=starts)
-        out[m] = result_of(solution)
-        if sensitivities:
-            out[m].sensitivities = sensitivity.of(solution)
-    return out
+    tasks = [(problem, m, starts, intervals, refine, sensitivities) for m in models]
+    return dict(zip(models, side_by_side(_solve_model, tasks, jobs)))
+
+
+def _solve_model(problem: Problem, model: str, starts: int, intervals: int | None,
+                 refine: bool, sensitivities: bool) -> Result:
+    """One model of :func:`solve_models`: its starts, refinement and sensitivities."""
+    solution = strategies.solve_starts(problem, model, starts, intervals)
+    if refine and solution.success:
+        solution = refinement.refine(problem, model, first=solution, starts=starts)
+    result = result_of(solution)
+    if sensitivities:
+        result.sensitivities = sensitivity.of(solution)
+    return result

@@ -188,9 +188,9 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     alpha_f, alpha_r = slip_angles(xs, {**q, "V": V})
     Fx = wheel_shares(q["drive_front"]) * xs["F_drive"] \
         - wheel_shares(q["brake_front"]) * xs["F_brake"]
-    kappa = [zs[e.name] for e in SLIP_RATIOS] if combined else []
-    Fy, slip_residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx, kappa,
-                                    q)
+    slip_ratios = [zs[e.name] for e in SLIP_RATIOS] if combined else []
+    Fy, slip_residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx,
+                                    slip_ratios, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     Fxf, Fxr, Fyf, Fyr = Fx[0] + Fx[1], Fx[2] + Fx[3], Fy[0] + Fy[1], Fy[2] + Fy[3]
     resist = drag(V, q) + q["c_rr"] * (m * G + downforce(V, q))

@@ -148,6 +148,23 @@ def check_scheduler(address: str) -> int:
     raise ArgumentError("scheduler", address, "must be tcp://HOST:PORT or local:N")
 
 
+def side_by_side(fn: Callable, tasks: list[tuple], jobs: int) -> list:
+    """``[fn(*task) for task in tasks]``, in this process when ``jobs`` <= 1 or there is one
+    task (or the platform cannot fork), else in up to ``jobs`` forked processes that run at
+    once: a fork starts with this process's imports and loaded problem, so it costs
+    milliseconds where a spawned worker imports again (the sweep's workers are spawned
+    because they live long and build many NLPs; these run one task each and carry no cache
+    back). Results come in task order; an exception in a task is raised here; Ctrl-C stops
+    every process."""
+    import multiprocessing
+    if jobs <= 1 or len(tasks) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
+        return [fn(*task) for task in tasks]
+    context = multiprocessing.get_context("fork")
+    with context.Pool(min(jobs, len(tasks)), initializer=_ignore_sigint) as pool:
+        pending = [pool.apply_async(fn, task) for task in tasks]
+        return [p.get() for p in pending]  # leaving the block terminates the processes
+
+
 def _ignore_sigint() -> None:
     """Workers leave Ctrl-C to the parent, which stops the sweep and keeps what finished
     (a worker killed by it would otherwise record its point as failed)."""
