@@ -60,8 +60,9 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
     alpha_f, alpha_r = slip_angles({"beta": beta, "r": V / R, "delta": delta}, {**q, "V": V})
     tyre = model.tyre
     Fx = wheel_shares(q["drive_front"]) * v["F_drive"]
-    kappa = [v[e.name] for e in SLIP_RATIOS if e.name in v]
-    Fy, residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx, kappa, q)
+    slip_ratios = [v[e.name] for e in SLIP_RATIOS if e.name in v]
+    Fy, residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx,
+                               slip_ratios, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     Fxf, Fxr, Fyf, Fyr = Fx[0] + Fx[1], Fx[2] + Fx[3], Fy[0] + Fy[1], Fy[2] + Fy[3]
     resist = drag(V, q) + q["c_rr"] * (q["m"] * G + downforce(V, q))
@@ -78,14 +79,19 @@ def _unknowns(model: VehicleModel) -> Layout:
     return UNKNOWNS + SLIP_RATIOS if model.tyre.combined_kind != "ellipse" else UNKNOWNS
 
 
+def _scales(unknowns: Layout, q: dict) -> dict:
+    """The scale of each unknown (a slip ratio's is kappa_peak; ``q`` symbolic or numeric)."""
+    return {**_SCALE, **{e.name: q["kappa_peak"] for e in SLIP_RATIOS
+                         if e.name in unknowns.names}}
+
+
 @lru_cache(maxsize=None)
 def _solver(model: VehicleModel):
     """(IPOPT solver, lbg, ubg, {block name: slice of g}) of the fastest circle."""
     unknowns = _unknowns(model)
     w = ca.SX.sym("w", unknowns.size)
     p, q = model.p.symbols("p")
-    scale = {**_SCALE, **{e.name: q["kappa_peak"] for e in SLIP_RATIOS
-                          if e.name in unknowns.names}}
+    scale = _scales(unknowns, q)
     v = {name: w[i] * scale[name] for i, name in enumerate(unknowns.names)}
     R = ca.SX.sym("R")
     f = _forces(model, v, q, R)
@@ -130,7 +136,7 @@ def steady_circle(problem, model: VehicleModel, radius: float) -> SteadyCircle:
     Nf = q["wf"] * q["m"] * G / 2
     mu = float(model.tyre.grip(Nf, q)) / Nf
     # |kappa| <= kappa_peak as bounds on the scaled slip ratios (the rest in g)
-    lbw = np.array([-1.0 if n.startswith("kappa_") else -np.inf for n in unknowns.names])
+    lbw = np.array([-1.0 if n in SLIP_RATIOS.names else -np.inf for n in unknowns.names])
     for level in (0.8, 0.4):
         V0 = math.sqrt(level * mu * G * radius)
         x0 = {"V": V0, "beta": 0.0, "delta": min(q["L"] / radius, 0.5 * q["delta_max"]),
@@ -143,7 +149,7 @@ def steady_circle(problem, model: VehicleModel, radius: float) -> SteadyCircle:
         nan = math.nan
         return SteadyCircle(False, radius, nan, nan, nan, nan, nan, nan, (nan,) * 4, "unknown")
     w = np.asarray(sol["x"]).ravel()
-    scale = {**_SCALE, **{e.name: q.get("kappa_peak") for e in SLIP_RATIOS}}
+    scale = _scales(unknowns, q)
     v = {name: float(w[i] * scale[name]) for i, name in enumerate(unknowns.names)}
     g = np.asarray(sol["g"]).ravel()
     Fz = tuple(float(val) for val in np.asarray(_forces(model, v, q, radius)["Fz"]).ravel())
