@@ -244,6 +244,15 @@ def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
     return out
 
 
+def _fold_hint(model: VehicleModel) -> str:
+    """Why a model with slip ratios as algebraics is hard to re-integrate (or nothing)."""
+    if model.tyre.combined_kind == "ellipse" or model.traits.get("speed") != "free":
+        return ""
+    return ("; with the combined-slip magic formula a tyre at its longitudinal limit sits at "
+            "the fold of F_x(kappa), where the algebraic equation has no solution nearby "
+            "(docs/hairpin.md §7)")
+
+
 def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
            heading_tol: float = HEADING_TOL, constraint_tol: float = CONSTRAINT_TOL,
            substeps: int = SUBSTEPS) -> Verification:
@@ -291,8 +300,8 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
     sim = simulate(model, p, t_mesh, {name: mesh[name] for name in model.u.names}, x0,
                    substeps=substeps, extra=s_nodes[k_nodes >= 0])
     if not sim.success:
-        return Verification(result.model, "failed", f"re-integration failed: {sim.message}",
-                            grid_points=sim.t.size, **tols)
+        return Verification(result.model, "failed", f"re-integration failed: {sim.message}"
+                            + _fold_hint(model), grid_points=sim.t.size, **tols)
     # every node is a grid point of its interval: find it by time
     idx = np.searchsorted(sim.t, t_nodes - 1e-12 * max(1.0, t_mesh[-1]))
     idx = np.minimum(idx, sim.t.size - 1)
@@ -328,7 +337,7 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
             failures.append(f"{name.replace('_', ' ')} violation {value:.3g} > "
                             f"{constraint_tol:g} x limit")
     status = "failed" if failures else "passed"
-    reason = "; ".join(failures) if failures else (
+    reason = "; ".join(failures) + _fold_hint(model) if failures else (
         f"re-integration within {position_tol * 100:.3g} cm and {heading_tol:.3g} rad; "
         "limits kept between the nodes")
     return Verification(result.model, status, reason, float(position[worst]),
