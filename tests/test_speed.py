@@ -75,6 +75,44 @@ def test_the_mapped_interval_nlp_is_the_loop_nlp(model, settings):
         assert np.isinf(tr.lbg).any()  # the path constraint y/scale_W - W <= 0 is there
 
 
+@pytest.mark.parametrize("name", ["nvf_hairpin", "nvf_skidpad"])
+def test_merged_subexpressions_change_the_operations_not_the_nlp(name):
+    """The free-speed NLP with the interval's common subexpressions merged (``ca.cse``) has
+    the rows, values, Jacobian and Lagrangian Hessian of the unmerged one (to rounding), with
+    fewer operations; the U-turn is built unmerged."""
+    import dataclasses
+    from uturn_ocp.config import bundled_problems
+    problem = uo.load_problem({p.stem: p for p in bundled_problems()}[name])
+    structure = Structure.of(problem, "four_wheel_free", 6)
+    merged = structure.build()
+    assert merged.ocp.merge_subexpressions
+    plain = structure.method.transcribe(dataclasses.replace(structure.ocp(),
+                                                            merge_subexpressions=False))
+    assert not Structure.of(uo.load_problem(), "four_wheel", 6).build().ocp.merge_subexpressions
+    assert merged.interval.n_instructions() < plain.interval.n_instructions()
+    values = []
+    for tr in (merged, plain):
+        w, P = tr.nlp["x"], tr.nlp["p"]
+        lam = ca.SX.sym("lam", tr.nlp["g"].numel())
+        lag = tr.nlp["f"] + ca.dot(lam, tr.nlp["g"])
+        values.append(ca.Function("v", [w, P, lam], [tr.nlp["g"], ca.jacobian(tr.nlp["g"], w),
+                                                     ca.hessian(lag, w)[0]]))
+    rng = np.random.default_rng(5)
+    n_w, n_p, n_g = merged.nlp["x"].numel(), merged.nlp["p"].numel(), merged.lbg.size
+    point = (rng.uniform(0.2, 1, n_w), merged.parameters(problem, _scales(merged, problem)),
+             rng.uniform(-1, 1, n_g))
+    assert n_p == point[1].size
+    for a, b in zip(values[0](*point), values[1](*point)):
+        np.testing.assert_array_equal(np.asarray(a.sparsity()), np.asarray(b.sparsity()))
+        scale = max(1.0, float(np.max(np.abs(b.full()))))
+        np.testing.assert_allclose(a.full(), b.full(), rtol=1e-11, atol=1e-11 * scale)
+
+
+def _scales(tr, problem) -> dict:
+    manoeuvre = tr.ocp.manoeuvre
+    return manoeuvre.scales(problem, manoeuvre.reference(problem, tr.model)[1])
+
+
 # --- the compiled cache ----------------------------------------------------------------------
 
 N_SMALL = 6
