@@ -296,3 +296,37 @@ def test_side_by_side_runs_tasks_in_forked_processes_in_order():
     assert side_by_side(_pid_and_square, [(1,), (2,)], jobs=1)[1] == (os.getpid(), 4)
     with pytest.raises(ValueError, match="task 0 failed"):  # the first, in task order
         side_by_side(_fails, [(0,), (1,)], jobs=2)
+
+
+def _bad_input(x):
+    raise uo.ProblemError("vehicle.mass", x, "must be > 0", "car.yaml")
+
+
+def test_a_problem_error_in_a_forked_task_arrives_whole():
+    """Our errors pickle by their fields: a task's ProblemError reaches the caller with its
+    path, value and source (unpicklable, a process pool would never return)."""
+    import pickle
+    from uturn_ocp.studies.executors import side_by_side
+    for error in (uo.ProblemError("a.b", 3, "must be < 2", "f.yaml"),
+                  uo.ArgumentError("workers", 0, "must be >= 1")):
+        again = pickle.loads(pickle.dumps(error))
+        assert type(again) is type(error) and str(again) == str(error)
+    with pytest.raises(uo.ProblemError) as info:
+        side_by_side(_bad_input, [(-1.0,), (-2.0,)], jobs=2)
+    assert info.value.path == "vehicle.mass" and info.value.source == "car.yaml"
+    assert info.value.value == -1.0
+
+
+class _Unpicklable(Exception):
+    def __init__(self, a, b):
+        super().__init__(f"{a} and {b}")
+
+
+def _raises_unpicklable(x):
+    raise _Unpicklable(x, 2 * x)
+
+
+def test_an_unpicklable_error_in_a_forked_task_is_raised_not_waited_for():
+    from uturn_ocp.studies.executors import side_by_side
+    with pytest.raises(RuntimeError, match="_Unpicklable: 1 and 2"):
+        side_by_side(_raises_unpicklable, [(1,), (5,)], jobs=2)

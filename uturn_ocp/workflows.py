@@ -19,6 +19,7 @@ from .config.schema import Problem
 from .models import PAIR, registry, validity
 from .ocp.base import Start
 from .solve import nlp, refinement, strategies
+from .transcription import Structure
 from .studies import run as run_sweep
 from .studies.executors import side_by_side
 
@@ -95,8 +96,9 @@ def solve_models(problem: Problem, models=None, intervals: int | None = None,
     refine = problem.transcription.refine if refine is None else refine
     models = default_models(problem) if models is None else models
     strategies.check_starts(starts)
-    for m in models:
+    for m in models:  # bad input is refused here, before any model is solved
         registry.info(m)
+        nlp.check_resources(Structure.of(problem, m, intervals), problem.solver.max_wall_time)
     tasks = [(problem, m, starts, intervals, refine, sensitivities) for m in models]
     return dict(zip(models, side_by_side(_solve_model, tasks, jobs)))
 

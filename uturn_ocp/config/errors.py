@@ -35,6 +35,12 @@ class ProblemError(ValueError):
     def with_source(self, source: str) -> "ProblemError":
         return ProblemError(self.path, self.value, self.allowed, source)
 
+    def __reduce__(self):
+        """Pickled by its fields, so the error of a task in another process arrives whole
+        (the default would call ``ProblemError(text)``, which fails, and a process pool then
+        never returns)."""
+        return type(self), (self.path, self.value, self.allowed, self.source)
+
     def __str__(self) -> str:
         return self._text()
 
@@ -45,6 +51,9 @@ class ArgumentError(ProblemError):
     def __init__(self, argument: str, value: Any, allowed: str, caller: str = "argument"):
         super().__init__(f"`{argument}`", value, allowed, caller)
         self.argument = argument
+
+    def __reduce__(self):
+        return type(self), (self.argument, self.value, self.allowed, self.source)
 
     def renamed(self, name: Callable[[str], str], source: str) -> ProblemError:
         """The same error with every `argument` name replaced by ``name(argument)`` (the

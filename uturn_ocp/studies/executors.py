@@ -161,8 +161,27 @@ def side_by_side(fn: Callable, tasks: list[tuple], jobs: int) -> list:
         return [fn(*task) for task in tasks]
     context = multiprocessing.get_context("fork")
     with context.Pool(min(jobs, len(tasks)), initializer=_ignore_sigint) as pool:
-        pending = [pool.apply_async(fn, task) for task in tasks]
-        return [p.get() for p in pending]  # leaving the block terminates the processes
+        pending = [pool.apply_async(_guarded, (fn, task)) for task in tasks]
+        outcomes = [p.get() for p in pending]  # leaving the block terminates the processes
+    for ok, value in outcomes:
+        if not ok:
+            raise value
+    return [value for _, value in outcomes]
+
+
+def _guarded(fn: Callable, task: tuple) -> tuple[bool, Any]:
+    """(True, fn(*task)), or (False, the exception), made picklable if it is not: an
+    exception that cannot be rebuilt in the caller would leave a process pool waiting for
+    ever."""
+    import pickle
+    try:
+        return True, fn(*task)
+    except Exception as exc:  # noqa: BLE001 - handed to the caller, who raises it
+        try:
+            pickle.loads(pickle.dumps(exc))
+            return False, exc
+        except Exception:  # noqa: BLE001 - any failure to round-trip: send its text
+            return False, RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
 def _ignore_sigint() -> None:
