@@ -6,6 +6,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -318,8 +319,12 @@ def test_a_problem_error_in_a_forked_task_arrives_whole():
 
 
 class _Unpicklable(Exception):
+    """Pickles under no pickler: it holds a lock (tblib, which dask installs, would otherwise
+    pickle an exception whatever its __init__)."""
+
     def __init__(self, a, b):
         super().__init__(f"{a} and {b}")
+        self.lock = threading.Lock()
 
 
 def _raises_unpicklable(x):
