@@ -19,7 +19,7 @@ import numpy as np
 
 from ..config.schema import Problem
 from ..models.base import VehicleModel
-from ..models.blocks import G, WHEELS, downforce, drag, static_loads
+from ..models.blocks import G, WHEELS, downforce, drag, static_loads, wheel_shares
 from ..models.free_steady import SteadyCircle, steady_circle
 from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry, curvature, geometry
@@ -342,14 +342,13 @@ def slip_ratios(problem: Problem, F) -> dict:
     tyre = TyreModel.of(problem.tyre)
     values = {e.name: e.value(problem) for e in tyre.params}
     loads = static_loads({"m": v.mass, "wf": v.weight_front})
-    drive, brake = drive_front_share(problem), v.brakes.balance_front
+    drive = np.asarray(wheel_shares(drive_front_share(problem))).ravel()
+    brake = np.asarray(wheel_shares(v.brakes.balance_front)).ravel()
     out = {}
     for i, w in enumerate(WHEELS):
-        front = i < 2
-        share = np.where(F >= 0, drive if front else 1 - drive,
-                         brake if front else 1 - brake) / 2
-        D_x = problem.tyre.grip.longitudinal_ratio * float(tyre.grip(loads[0 if front else 1],
+        D_x = problem.tyre.grip.longitudinal_ratio * float(tyre.grip(loads[0 if i < 2 else 1],
                                                                         values))
+        share = np.where(F >= 0, drive[i], brake[i])
         out[f"kappa_{w}"] = slip_ratio_of(share * F, D_x, combined.shape, combined.kappa_peak)
     return out
 
