@@ -118,8 +118,8 @@ def test_convergence_command_runs_and_reports_consistent_orders(tmp_path):
 
 @pytest.mark.parametrize("args", [["--intervals", "10,20"], ["--intervals", "10,x,40"],
                                   ["--intervals", "10,20,50"], ["--plot"]])
-def test_convergence_bad_input_is_one_line_exit_2(args):
-    proc = run("convergence", "--model", "bicycle", *args)
+def test_convergence_bad_input_is_one_line_exit_2(args, cli_here):
+    proc = cli_here("convergence", "--model", "bicycle", *args)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
 

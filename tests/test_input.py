@@ -6,9 +6,6 @@ line and exits 2, before anything is solved.
 from __future__ import annotations
 
 import math
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -256,12 +253,6 @@ def test_unusual_but_valid_cars_load(overrides):
 
 # --- the command line --------------------------------------------------------------------
 
-def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    return subprocess.run([sys.executable, "-m", "uturn_ocp", "solve", *map(str, args)],
-                          cwd=cwd, env=env, capture_output=True, text=True, timeout=60)
-
-
 def _nvf_with(key: str, value) -> dict:
     return config.apply_overrides(config.read_yaml(NVF), {key: value}, str(NVF))
 
@@ -292,9 +283,9 @@ CLI_CASES = {
 
 
 @pytest.mark.parametrize("case", CLI_CASES)
-def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, case):
+def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, case, cli_here):
     make, extra, expected = CLI_CASES[case]
-    run = _cli(make(tmp_path), *extra, cwd=tmp_path)
+    run = cli_here("solve", make(tmp_path), *extra, cwd=tmp_path)
     assert run.returncode == 2, run.stderr
     assert "Traceback" not in run.stderr
     lines = run.stderr.strip().splitlines()

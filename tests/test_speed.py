@@ -75,7 +75,8 @@ def test_the_mapped_interval_nlp_is_the_loop_nlp(model, settings):
         assert np.isinf(tr.lbg).any()  # the path constraint y/scale_W - W <= 0 is there
 
 
-@pytest.mark.parametrize("name", ["nvf_hairpin", "nvf_skidpad"])
+@pytest.mark.parametrize("name", ["nvf_hairpin",
+                                  pytest.param("nvf_skidpad", marks=pytest.mark.slow)])
 def test_merged_subexpressions_change_the_operations_not_the_nlp(name):
     """The free-speed NLP with the interval's common subexpressions merged (``ca.cse``) has
     the rows, values, Jacobian and Lagrangian Hessian of the unmerged one (to rounding), with
@@ -185,6 +186,7 @@ def test_the_compiled_solver_reaches_the_same_point(cache):
         assert a.final_time == pytest.approx(b.final_time, rel=1e-12)
 
 
+@pytest.mark.slow  # a solve each (~1 s): CI, not the fast tier
 def test_without_a_compiler_the_in_memory_build_is_used(cache, monkeypatch):
     monkeypatch.setattr(compiled, "COMPILER", "no-such-c-compiler-here")
     with pytest.warns(compiled.CompiledCacheWarning, match="no C compiler"):
@@ -193,6 +195,7 @@ def test_without_a_compiler_the_in_memory_build_is_used(cache, monkeypatch):
     assert not list(cache.glob("*.so"))
 
 
+@pytest.mark.slow  # a solve each (~1 s): CI, not the fast tier
 def test_a_failing_compiler_falls_back(cache, monkeypatch):
     monkeypatch.setattr(compiled, "COMPILER", "false")  # runs, exits 1
     with pytest.warns(compiled.CompiledCacheWarning, match="failed"):
@@ -201,6 +204,7 @@ def test_a_failing_compiler_falls_back(cache, monkeypatch):
     assert not list(cache.glob(".build-*")) and not list(cache.glob("*.lock"))
 
 
+@pytest.mark.slow  # a solve each (~1 s): CI, not the fast tier
 def test_too_little_memory_for_gcc_falls_back(cache, monkeypatch):
     monkeypatch.setattr(compiled, "GCC_MEMORY_PER_BYTE", 1e9)
     with pytest.warns(compiled.CompiledCacheWarning, match="GB"):
@@ -221,6 +225,7 @@ def test_a_broken_library_is_removed_and_the_solve_goes_on(cache, monkeypatch):
     assert solution.success and not path.exists()
 
 
+@pytest.mark.slow  # a solve each (~1 s): CI, not the fast tier
 def test_a_compilation_in_progress_is_not_started_twice(cache, monkeypatch):
     problem = uo.load_problem()
     s = Structure.of(problem, "bicycle", N_SMALL)
@@ -239,6 +244,7 @@ def test_precompile_reports_a_missing_compiler(cache, monkeypatch, capsys):
     assert code == 1 and "no C compiler" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # a solve each (~1 s): CI, not the fast tier
 def test_a_large_mesh_is_not_compiled_on_first_use(cache, monkeypatch):
     monkeypatch.setattr(compiled, "AUTO_POINTS", 4 * N_SMALL - 1)
     with pytest.warns(compiled.CompiledCacheWarning, match="precompile"):
@@ -246,6 +252,7 @@ def test_a_large_mesh_is_not_compiled_on_first_use(cache, monkeypatch):
     assert not list(cache.glob("*.so"))
 
 
+@pytest.mark.slow  # a solve each (~1 s): CI, not the fast tier
 def test_a_large_source_is_not_compiled_on_first_use(cache, monkeypatch):
     monkeypatch.setattr(compiled, "AUTO_SOURCE_BYTES", 1000)
     with pytest.warns(compiled.CompiledCacheWarning, match="MB of C"):

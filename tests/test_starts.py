@@ -53,8 +53,8 @@ def test_distinct_counts_clusters():
 
 
 @pytest.mark.parametrize("k", ["0", "-1", str(strategies.MAX_STARTS + 1), "two"])
-def test_bad_starts_is_one_line_exit_2(k):
-    proc = run("solve", "--starts", k)
+def test_bad_starts_is_one_line_exit_2(k, cli_here):
+    proc = cli_here("solve", "--starts", k)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
 

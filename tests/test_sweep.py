@@ -169,8 +169,8 @@ def cli(*args):
     (["--param", "vehicle.mass=300:400:2", "--workers", "0"], ["--workers"]),
     (["--param", "vehicle.mass=300:400:2", "--scheduler", "udp://x"], ["--scheduler"]),
 ])
-def test_invalid_sweep_is_one_line_exit_2_before_solving(tmp_path, args, words):
-    proc = cli(*args, "--out", str(tmp_path / "out"))
+def test_invalid_sweep_is_one_line_exit_2_before_solving(tmp_path, args, words, cli_here):
+    proc = cli_here("sweep", *args, "--out", str(tmp_path / "out"))
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
@@ -179,9 +179,9 @@ def test_invalid_sweep_is_one_line_exit_2_before_solving(tmp_path, args, words):
     assert not (tmp_path / "out" / studies.CSV_NAME).exists()
 
 
-def test_existing_csv_is_never_overwritten(tmp_path):
+def test_existing_csv_is_never_overwritten(tmp_path, cli_here):
     (tmp_path / studies.CSV_NAME).write_text("precious\n")
-    proc = cli("--param", "vehicle.mass=300:400:2", "--out", str(tmp_path))
+    proc = cli_here("sweep", "--param", "vehicle.mass=300:400:2", "--out", str(tmp_path))
     assert proc.returncode == 2 and "--resume" in proc.stderr
     assert (tmp_path / studies.CSV_NAME).read_text() == "precious\n"
 
