@@ -3,15 +3,21 @@
 ``reference(problem, model)`` gives the model Function (the same equations), the tool's
 variable scales, mesh fractions and start point in physical units, so that a baseline
 transcribes the same problem on the same mesh from the same start; ``radius`` measures a
-solution the way the tool does (half the lateral extent of every node).
+solution the way the tool does (half the lateral extent of every node). ``symbolic`` and
+``solve_symbolic`` are the tool's own NLP on nlpsol's symbolic derivatives, the benchmarks'
+baseline for the derivatives assembled per interval.
 """
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
+import casadi as ca
 import numpy as np
 
+from uturn_ocp.models import registry
 from uturn_ocp.solve import nlp
+from uturn_ocp.transcription import Structure
 
 
 @dataclass
@@ -53,3 +59,27 @@ def limits(ref: Reference, layout) -> tuple[np.ndarray, np.ndarray]:
 def radius(y: np.ndarray) -> float:
     y = np.asarray(y, float).ravel()
     return float((y.max() - y.min()) / 2)
+
+
+def symbolic(problem, model: str, kind: str = "cold"):
+    """The tool's NLP with IPOPT on nlpsol's own symbolic derivatives of the whole SX graph
+    (the build before ``transcription.derivatives``): (transcription, solver, build seconds:
+    a fresh transcription and nlpsol)."""
+    began = time.perf_counter()
+    tr = Structure.of(problem, model).build()  # its own, not the tool's cached one
+    options = nlp.ipopt_options(problem.solver, kind, registry.info(model).speed)
+    solver = ca.nlpsol(f"symbolic_{model}", "ipopt", tr.nlp, options)
+    return tr, solver, time.perf_counter() - began
+
+
+def solve_symbolic(problem, tr, solver) -> tuple[float, int, dict]:
+    """One solve of ``symbolic``'s solver from the tool's default start: (seconds,
+    iterations, the solution sampled as ``Transcription.sample`` gives it)."""
+    man = tr.ocp.manoeuvre
+    _, guess = man.reference(problem, tr.model)
+    P = tr.parameters(problem, man.scales(problem, guess))
+    w0 = tr.start_point(P, man.start(problem, guess))
+    began = time.perf_counter()
+    sol = solver(x0=w0, p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
+    seconds = time.perf_counter() - began
+    return seconds, int(solver.stats()["iter_count"]), tr.sample(np.asarray(sol["x"]).ravel(), P)

@@ -5,10 +5,12 @@ Run:  OMP_NUM_THREADS=1 python scripts/benchmark.py [--repeats 5] [--quick]
 
 Sections (every case interleaved with the ones it is compared with, A B A B ..., medians):
 
-1. build per model at the problem's mesh: the in-memory build (transcription + nlpsol) and
-   the compiled cache (transcription + load of the compiled library, ``solve.compiled``);
-2. cold solve per model (the IPOPT call): in memory (the baseline), compiled, and the
-   cold option set with mu_init 1e-3 (measured, not adopted);
+1. build per model at the problem's mesh: the in-memory build (transcription, derivatives
+   assembled per interval, nlpsol), the compiled cache (transcription + load of the
+   compiled library, ``solve.compiled``) and the baseline, the same NLP on nlpsol's own
+   symbolic derivatives (the build before ``transcription.derivatives``);
+2. cold solve per model (the IPOPT call): in memory (the baseline), compiled, on nlpsol's
+   own derivatives, and the cold option set with mu_init 1e-3 (measured, not adopted);
 3. warm re-solve of a sweep step (400 -> 405 kg, warm from the 400 kg optimum);
 4. ``python -m uturn_ocp solve`` end to end (both models, wall time of the process), in
    memory and with ``UTURN_OCP_COMPILED=1``, each with the default (the models side by side
@@ -35,6 +37,7 @@ import statistics
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -45,6 +48,7 @@ import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.cli import usable_cores  # noqa: E402
 from uturn_ocp.solve import compiled, nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
+from _baselines import radius, solve_symbolic, symbolic  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 TARGETS = {"build": 0.1, "cold": 0.060, "warm": 0.020, "end_to_end": 0.8, "exponent": 1.0,
@@ -120,16 +124,40 @@ def warm_case(problem, heavier, model, on: bool):
     return run
 
 
+@dataclass
+class Baseline:
+    """A solve of the symbolic-derivative baseline, read like a Solution here."""
+    solve_time: float
+    iterations: int
+    final_time: float
+    radius: float
+
+    def metrics(self) -> dict:
+        return {"effective_radius": self.radius}
+
+
+def symbolic_solve_case(problem, model):
+    tr, solver, _ = symbolic(problem, model)
+
+    def run():
+        seconds, iterations, sample = solve_symbolic(problem, tr, solver)
+        return Baseline(seconds, iterations, float(sample["t"][-1]), radius(sample["y"]))
+    return run
+
+
 def in_process(problem, repeats: int, with_compiled: bool) -> None:
     modes = {"in memory": False} | ({"compiled": True} if with_compiled else {})
     print("\n1. build per model at the default mesh (N = "
           f"{problem.transcription.intervals}, {problem.transcription.scheme} "
-          f"{problem.transcription.degree}); median of {repeats}")
+          f"{problem.transcription.degree}); median of {repeats}; baseline: 'symbolic', the "
+          "same NLP on nlpsol's own derivatives (the build before they were assembled per "
+          "interval)")
     for model in uo.MODELS:
-        runs = interleave({k: build_case(problem, model, on) for k, on in modes.items()},
-                          repeats)
-        base = med(runs["in memory"])
-        for k in modes:
+        cases = {"symbolic": lambda model=model: symbolic(problem, model)[2]}
+        cases.update({k: build_case(problem, model, on) for k, on in modes.items()})
+        runs = interleave(cases, repeats)
+        base = med(runs["symbolic"])
+        for k in cases:
             t = med(runs[k])
             print(f"   {model:<11}{k:<10}{t:8.3f} s  ratio {t / base:6.3f}   target "
                   f"{TARGETS['build']} s: {verdict(t, TARGETS['build'])}")
@@ -137,9 +165,11 @@ def in_process(problem, repeats: int, with_compiled: bool) -> None:
 
     candidate = uo.override(problem, {"solver.ipopt": {"mu_init": 1e-3}})
     print(f"\n2. cold solve per model (IPOPT call); median of {repeats}; baseline: in memory; "
-          "'mu_init 1e-3' is the option tried and not adopted (docs/performance.md)")
+          "'symbolic' is the same NLP on nlpsol's own derivatives; 'mu_init 1e-3' is the "
+          "option tried and not adopted (docs/performance.md)")
     for model in uo.MODELS:
         cases = {f"{k}": solve_case(problem, model, on) for k, on in modes.items()}
+        cases["symbolic"] = symbolic_solve_case(problem, model)
         cases["mu_init 1e-3"] = solve_case(candidate, model, False)
         runs = interleave(cases, repeats)
         base = med(s.solve_time for s in runs["in memory"])

@@ -5,8 +5,8 @@ Run:  OMP_NUM_THREADS=1 python scripts/benchmark_hairpin.py [--repeats 3]
 For each bundled free-speed problem and model: the in-memory build time (NLP + IPOPT set-up,
 from an empty cache), the median cold solve time over the repeats (each from the default
 start, the build cached), the iterations and the time per iteration, and the baseline timed
-in the same run, interleaved: the same NLP built without merging the collocation interval's
-common subexpressions (``Ocp.merge_subexpressions``, the free-speed NLPs before it), its
+in the same run, interleaved: the same NLP on nlpsol's own symbolic derivatives of the whole
+graph (the build before ``transcription.derivatives`` assembled them per interval), its
 build and median solve, and the ratios. Then a 7-point sweep of the entry speed (12 to 18
 m/s) of the default hairpin, both models, in one process, with the one-way warm chain
 (``--strategy continuation``) and the default ``best``: seconds per point. The issue's
@@ -16,50 +16,21 @@ now: read them as figures, not as pass/fail.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import os
 import statistics
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import casadi as ca  # noqa: E402
-import numpy as np  # noqa: E402
-
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.config import bundled_problems  # noqa: E402
 from uturn_ocp.models.registry import FREE_PAIR  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
-from uturn_ocp.transcription import Structure  # noqa: E402
+from _baselines import solve_symbolic, symbolic  # noqa: E402
 
 PROBLEMS = ("nvf_hairpin", "fs_ev_hairpin", "nvf_min_hairpin", "nvf_skidpad",
             "nvf_acceleration")
 TARGET = 1.0
-
-
-def unmerged(problem, model: str):
-    """The baseline: this problem's NLP without merged subexpressions, its IPOPT solver with
-    the cold option set, and the build time [s]."""
-    start = time.perf_counter()
-    structure = Structure.of(problem, model)
-    ocp = dataclasses.replace(structure.ocp(), merge_subexpressions=False)
-    tr = structure.method.transcribe(ocp)
-    options = nlp.ipopt_options(problem.solver, "cold", "free")
-    solver = ca.nlpsol("baseline", "ipopt", tr.nlp, options)
-    return tr, solver, time.perf_counter() - start
-
-
-def solve_baseline(problem, tr, solver) -> tuple[float, int, float]:
-    """One cold solve of the baseline from the default start: (seconds, iterations, T [s])."""
-    manoeuvre = tr.ocp.manoeuvre
-    _, guess = manoeuvre.reference(problem, tr.model)
-    P = tr.parameters(problem, manoeuvre.scales(problem, guess))
-    x0 = tr.start_point(P, manoeuvre.start(problem, guess))
-    start = time.perf_counter()
-    sol = solver(x0=x0, p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
-    seconds = time.perf_counter() - start
-    T = float(tr.sample(np.asarray(sol["x"]).ravel(), P)["t"][-1])
-    return seconds, int(solver.stats()["iter_count"]), T
 
 
 def main() -> None:
@@ -78,11 +49,12 @@ def main() -> None:
             start = time.perf_counter()
             nlp.built(problem, model)
             build = time.perf_counter() - start
-            tr, solver, base_build = unmerged(problem, model)
+            tr, solver, base_build = symbolic(problem, model)
             runs, base = [], []
             for _ in range(args.repeats):  # interleaved: the same load on both
                 runs.append(nlp.solve(problem, model))
-                base.append(solve_baseline(problem, tr, solver))
+                seconds, iterations, sample = solve_symbolic(problem, tr, solver)
+                base.append((seconds, iterations, float(sample["t"][-1])))
             solve = statistics.median(r.solve_time for r in runs)
             baseline = statistics.median(b[0] for b in base)
             ok = all(r.success for r in runs)

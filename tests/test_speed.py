@@ -12,7 +12,7 @@ import pytest
 
 import uturn_ocp as uo
 from uturn_ocp.solve import compiled, nlp, precompile
-from uturn_ocp.transcription import Structure
+from uturn_ocp.transcription import Structure, derivatives
 
 
 def _loop_nlp(tr):
@@ -107,6 +107,75 @@ def test_merged_subexpressions_change_the_operations_not_the_nlp(name):
         np.testing.assert_array_equal(np.asarray(a.sparsity()), np.asarray(b.sparsity()))
         scale = max(1.0, float(np.max(np.abs(b.full()))))
         np.testing.assert_allclose(a.full(), b.full(), rtol=1e-11, atol=1e-11 * scale)
+
+
+@pytest.mark.parametrize("name, model, settings", [
+    ("nvf", "bicycle", {}),
+    ("nvf", "four_wheel", {"transcription.scheme": "legendre", "manoeuvre.exit": "free"}),
+    ("nvf", "four_wheel", {"manoeuvre.objective": "width"}),
+    ("nvf_hairpin", "four_wheel_free", {}),
+    ("nvf_skidpad", "bicycle_free", {}),
+])
+def test_the_assembled_derivatives_are_the_symbolic_ones(name, model, settings):
+    """IPOPT's Jacobian, Lagrangian Hessian (upper triangle) and objective gradient assembled
+    from one interval's derivatives (``transcription.derivatives``) have the values (1e-12),
+    on a pattern within theirs, of the whole NLP's symbolic derivatives at a random point, with a
+    random objective factor and multipliers; the NLP handed to nlpsol has the same f and g.
+    The cases cover a free horizon, Legendre, a path constraint, globals and a fixed
+    horizon with merged subexpressions."""
+    from uturn_ocp.config import bundled_problems
+    path = {p.stem: p for p in bundled_problems()}[name]
+    problem = uo.override(uo.load_problem(path), settings)
+    tr = Structure.of(problem, model, 6).build()
+    nlp, functions = derivatives.for_ipopt(tr)
+    w, P, f, g = (tr.nlp[k] for k in ("x", "p", "f", "g"))
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", g.numel())
+    symbolic = {
+        "jac_g": ca.Function("j", [w, P], [g, ca.jacobian(g, w)]),
+        "hess_lag": ca.Function("h", [w, P, lam_f, lam_g], [ca.triu(
+            ca.hessian(lam_f * f + ca.dot(lam_g, g), w)[0])]),
+        "grad_f": ca.Function("f", [w, P], [f, ca.gradient(f, w)]),
+    }
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.2, 1.0, w.numel())
+    p = tr.parameters(problem, _scales(tr, problem))
+    args = {"jac_g": (x, p), "grad_f": (x, p),
+            "hess_lag": (x, p, rng.uniform(0.5, 2), rng.uniform(-1, 1, g.numel()))}
+    for key, reference in symbolic.items():
+        for a, b in zip(functions[key].call(list(args[key])), reference.call(list(args[key]))):
+            # the pattern: the symbolic one's, less the structural zeros that the whole
+            # graph's merged subexpressions leave in the free-speed Hessian
+            assert a.sparsity().is_subset(b.sparsity()), key
+            scale = max(1.0, float(np.max(np.abs(b.full()))))
+            np.testing.assert_allclose(a.full(), b.full(), rtol=0, atol=1e-12 * scale)
+    mx = ca.Function("mx", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]])
+    sx = ca.Function("sx", [w, P], [f, g])
+    for a, b in zip(mx(x, p), sx(x, p)):
+        np.testing.assert_allclose(a.full(), b.full(), rtol=0, atol=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, model", [("nvf", "four_wheel"), ("nvf_hairpin", "bicycle_free")])
+def test_the_assembled_solver_reaches_the_symbolic_solvers_point(name, model):
+    """IPOPT on the assembled derivatives takes the iterations of IPOPT on nlpsol's own
+    symbolic derivatives, to the same point (1e-10), from the default start, N = 40."""
+    from uturn_ocp.config import bundled_problems
+    problem = uo.load_problem({p.stem: p for p in bundled_problems()}[name])
+    tr = Structure.of(problem, model).build()
+    options = nlp.ipopt_options(problem.solver, "cold", "free" if "free" in model else "constant")
+    plain = ca.nlpsol("plain", "ipopt", tr.nlp, options)
+    assembled_nlp, functions = derivatives.for_ipopt(tr)
+    assembled = ca.nlpsol("assembled", "ipopt", assembled_nlp, {**options, **functions})
+    manoeuvre = tr.ocp.manoeuvre
+    _, guess = manoeuvre.reference(problem, tr.model)
+    P = tr.parameters(problem, manoeuvre.scales(problem, guess))
+    x0 = tr.start_point(P, manoeuvre.start(problem, guess))
+    bounds = dict(lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
+    a, b = assembled(x0=x0, p=P, **bounds), plain(x0=x0, p=P, **bounds)
+    assert assembled.stats()["success"] and plain.stats()["success"]
+    assert assembled.stats()["iter_count"] == plain.stats()["iter_count"]
+    np.testing.assert_allclose(np.asarray(a["x"]).ravel(), np.asarray(b["x"]).ravel(),
+                               rtol=0, atol=1e-10)
 
 
 def _scales(tr, problem) -> dict:

@@ -65,6 +65,11 @@ LOCK_STALE = 3600.0
 """A lock file older than this is left over from a killed compilation [s]."""
 
 
+DERIVATIVES = "assembled per interval"
+"""How the solver's derivative Functions are made (``transcription.derivatives``): part of the
+library's key, so a library compiled from another form is not loaded."""
+
+
 class CompiledCacheWarning(RuntimeWarning):
     """The compiled cache could not be used; the solve went on with the in-memory build."""
 
@@ -88,7 +93,7 @@ def library_path(structure, transcription) -> Path:
     from .. import __version__  # lazily: the package is initialised by the time this runs
 
     key = repr((structure, __version__, ca.__version__, "ipopt", COMPILER, CFLAGS,
-                transcription.fingerprint()))
+                transcription.fingerprint(), DERIVATIVES))
     digest = hashlib.sha256(key.encode()).hexdigest()[:24]
     m = structure.method
     return cache_dir() / f"{structure.model}-{m.scheme}{m.degree}-N{m.intervals}-{digest}.so"

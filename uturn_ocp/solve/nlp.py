@@ -21,7 +21,7 @@ from ..config.schema import Problem
 from ..models import registry
 from ..models.steady_state import SteadyState
 from ..ocp.base import Start
-from ..transcription import Polynomial, Structure, Transcription
+from ..transcription import Polynomial, Structure, Transcription, derivatives
 from . import compiled, interrupts
 
 IPOPT_STATUS = {
@@ -119,45 +119,51 @@ _NOT_COMPILED: set = set()
 def _build(structure: Structure, options: tuple, use_compiled: bool = False) -> Built:
     tr, build_time = _transcription(structure)
     start = time.perf_counter()
-    name = f"uturn_{structure.model}"
     if use_compiled:  # the compiled cache (solve.compiled): load, or compile once on a miss
         path = compiled.library_path(structure, tr)
-        solver = compiled.load(path, name, dict(options))
+        solver = compiled.load(path, f"uturn_{structure.model}", dict(options))
         if solver is not None:
             return Built(tr, solver, build_time + time.perf_counter() - start, str(path))
-        solver = ca.nlpsol(name, "ipopt", tr.nlp, dict(options))
+        solver = ipopt_solver(structure, options)
         if path not in _NOT_COMPILED and compiled.compile_on_first_use(
                 structure, solver, path, MEMORY_SHARE * available_memory()):
             _NOT_COMPILED.add(path)
         return Built(tr, solver, build_time + time.perf_counter() - start)
-    # in memory: the other option sets of this structure share its derivative Functions
-    shared = _DERIVATIVES.get(structure, {})
-    solver = ca.nlpsol(name, "ipopt", tr.nlp, {**dict(options), **shared})
-    if not shared:
-        _DERIVATIVES[structure] = {key: solver.get_function(f"nlp_{fn}")
-                                   for key, fn in DERIVATIVE_OPTIONS.items()}
-        while len(_DERIVATIVES) > MAX_SHARED:
-            _DERIVATIVES.pop(next(iter(_DERIVATIVES)))
-    return Built(tr, solver, build_time + time.perf_counter() - start)
+    return Built(tr, ipopt_solver(structure, options), build_time + time.perf_counter() - start)
 
 
-DERIVATIVE_OPTIONS = {"grad_f": "grad_f", "jac_g": "jac_g", "hess_lag": "hess_l"}
-"""nlpsol option -> the solver Function it takes: the derivatives an in-memory build generates
-(most of its time), handed to the builds of the other option sets of the same structure
-(measured: the second build 0.14 s instead of 0.41 s, the same iterations and point)."""
+def ipopt_solver(structure: Structure, options) -> ca.Function:
+    """The in-memory IPOPT solver of ``structure`` with the nlpsol ``options`` (a mapping or
+    its items): every option set of a structure takes the same derivative Functions."""
+    nlp, derivative_options = _derivatives(structure)
+    return ca.nlpsol(f"uturn_{structure.model}", "ipopt", nlp,
+                     {**dict(options), **derivative_options})
+
+
+
 _DERIVATIVES: dict = {}
-"""Structure -> the derivative Functions of its first in-memory build (the oldest dropped
-beyond MAX_SHARED)."""
+"""Structure -> (nlp, derivative options) for IPOPT (the oldest dropped beyond MAX_SHARED)."""
 MAX_SHARED = 32
 """Structures whose derivative Functions are kept (as many as transcriptions are cached)."""
 
 
+def _derivatives(structure: Structure) -> tuple[dict, dict]:
+    """(nlp, options): the NLP of ``structure`` and its IPOPT derivative Functions, assembled
+    from one interval's (``transcription.derivatives``), built once per structure and shared
+    by its option sets."""
+    if structure not in _DERIVATIVES:
+        _DERIVATIVES[structure] = derivatives.for_ipopt(_transcription(structure)[0])
+        while len(_DERIVATIVES) > MAX_SHARED:
+            _DERIVATIVES.pop(next(iter(_DERIVATIVES)))
+    return _DERIVATIVES[structure]
+
+
 def derivative_functions(structure: Structure) -> dict:
-    """The derivative Functions of ``structure``'s first in-memory build in this process ({}
-    before one, or for a compiled solver): ``grad_f(x, p) -> (f, df/dx)``,
-    ``jac_g(x, p) -> (g, dg/dx)``, ``hess_lag(x, p, lam_f, lam_g)`` -> the upper triangle of
-    the Hessian of lam_f f + lam_g'g in x."""
-    return dict(_DERIVATIVES.get(structure, {}))
+    """The IPOPT derivative Functions of ``structure`` in this process ({} before its first
+    build): ``grad_f(x, p) -> (f, df/dx)``, ``jac_g(x, p) -> (g, dg/dx)``,
+    ``hess_lag(x, p, lam_f, lam_g)`` -> the upper triangle of the Hessian of
+    lam_f f + lam_g'g in x."""
+    return dict(_DERIVATIVES[structure][1]) if structure in _DERIVATIVES else {}
 
 
 def forget_builds() -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import casadi as ca
 
 from ..config import load
 from ..models import PAIR, registry
@@ -33,9 +32,9 @@ def precompile(problem, models=PAIR, intervals=(None,), announce: bool = True) -
             path = compiled.library_path(structure, tr)
             reason = None
             if not path.is_file():
-                solver = ca.nlpsol(f"uturn_{model}", "ipopt", tr.nlp,
-                                   {"print_time": False, "ipopt.print_level": 0,
-                                    "ipopt.sb": "yes"})
+                solver = nlp.ipopt_solver(structure, {"print_time": False,
+                                                      "ipopt.print_level": 0,
+                                                      "ipopt.sb": "yes"})
                 reason = compiled.compile_solver(solver, path,
                                                  nlp.MEMORY_SHARE * nlp.available_memory(),
                                                  announce)

@@ -113,6 +113,9 @@ class Transcription:
     interval: ca.Function | None = field(default=None, repr=False)
     """The one collocation interval the NLP maps over its N intervals
     (:func:`interval_function`)."""
+    mayer: ca.SX | None = field(default=None, repr=False)
+    """The objective without the control regularisation (the NLP's ``f`` less the weighted
+    interval efforts), for derivatives assembled interval by interval (``derivatives``)."""
 
     @property
     def model(self):
@@ -501,14 +504,14 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     for k in range(N + 1):
         add(ocp.nodes(model.x.split(X_of(index["X"][k])), globals_, q))
 
-    objective = ocp.objective(T_scaled, globals_)
+    mayer = objective = ocp.objective(T_scaled, globals_)
     if ocp.control_weight:
         # weighted by interval length: the time-mean of the squared scaled controls, any mesh
         objective = objective + ocp.control_weight * ca.sum2(effort_k)
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(ocp, method, colloc, P_layout, index, nlp, lbw, ubw,
                          np.concatenate(lbg).astype(float), np.concatenate(ubg).astype(float),
-                         interval)
+                         interval, ca.SX(mayer))
 
 
 def _columns(w: ca.SX, index: np.ndarray) -> ca.SX:
