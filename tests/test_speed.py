@@ -154,6 +154,31 @@ def test_the_assembled_derivatives_are_the_symbolic_ones(name, model, settings):
         np.testing.assert_allclose(a.full(), b.full(), rtol=0, atol=1e-12)
 
 
+def test_the_hessian_pattern_sums_what_neighbouring_intervals_share():
+    """Two intervals of two variables sharing the middle one (w = [a, b, c]; interval 0 on
+    (a, b), interval 1 on (b, c)), each with a dense symmetric Hessian: the upper triangle is
+    interval 0's on (a, b), interval 1's on (b, c), and their sum at (b, b)."""
+    V = np.array([[0, 1], [1, 2]])
+    pattern, upper, summing = derivatives.hessian_pattern(ca.Sparsity.dense(2, 2),
+                                                          ca.Sparsity(3, 3), V, 3)
+    h0, h1 = np.array([[1.0, 2.0], [2.0, 3.0]]), np.array([[5.0, 7.0], [7.0, 11.0]])
+    stacked = np.concatenate([h0.ravel(order="F"), h1.ravel(order="F")])[upper]
+    H = ca.DM(pattern, ca.mtimes(summing, ca.DM(stacked))).full()
+    np.testing.assert_array_equal(H, [[1, 2, 0], [0, 3 + 5, 7], [0, 0, 11]])
+
+
+def test_the_jacobian_pattern_orders_the_stacked_nonzeros_by_column():
+    """Interval k's rows are k m + its own, its columns V[:, k]; the permutation takes the
+    stacked nonzeros [interval 0, interval 1, rest] into the pattern's column-major order."""
+    V = np.array([[0, 1], [1, 2]])
+    local = ca.Sparsity.triplet(1, 2, [0, 0], [0, 1])  # one row on both variables
+    rest = ca.Sparsity.triplet(1, 3, [0], [2])  # a terminal row on c
+    pattern, order = derivatives.jacobian_pattern(local, rest, V, 3)
+    values = np.array([1.0, 2.0, 3.0, 4.0, 5.0])  # interval 0 (a, b), interval 1 (b, c), rest
+    J = ca.DM(pattern, ca.DM(values[order])).full()
+    np.testing.assert_array_equal(J, [[1, 2, 0], [0, 3, 4], [0, 0, 5]])
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name, model", [("nvf", "four_wheel"), ("nvf_hairpin", "bicycle_free")])
 def test_the_assembled_solver_reaches_the_symbolic_solvers_point(name, model):

@@ -140,7 +140,6 @@ def ipopt_solver(structure: Structure, options) -> ca.Function:
                      {**dict(options), **derivative_options})
 
 
-
 _DERIVATIVES: dict = {}
 """Structure -> (nlp, derivative options) for IPOPT (the oldest dropped beyond MAX_SHARED)."""
 MAX_SHARED = 32

@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-
 from ..config import load
 from ..models import PAIR, registry
 from ..transcription import Structure

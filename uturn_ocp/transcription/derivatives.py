@@ -3,18 +3,18 @@
 The NLP maps one collocation interval Function over its N intervals
 (``direct_collocation.interval_function``), inlined into an SX graph. Left to itself, nlpsol
 differentiates that whole graph: the same interval's Jacobian and Hessian worked out N times
-over, most of a build (0.65-2.4 s at the default mesh). Here the interval's constraint
+over, most of a build (docs/performance.md §4). Here the interval's constraint
 Jacobian and Lagrangian Hessian are built once, in the interval's own variables
 (:func:`interval_columns`), mapped over the N intervals and scattered into the NLP's sparsity
 by index arithmetic. The rows outside the intervals (boundary, node and terminal
 constraints) and the Mayer objective touch a few variables and are differentiated directly.
 
 :func:`for_ipopt` returns the NLP for nlpsol on MX symbols (g the interval's rows mapped, and
-the rest; nlpsol given the whole SX graph spends 0.1-0.2 s analysing it again) and the
-three Functions under the nlpsol options that take them, with nlpsol's own signatures: a
-solver built with them solves the same NLP, the derivatives' values those of the symbolic
-ones (bitwise on the U-turn; within 1e-13 where the free-speed interval's merged
-subexpressions sum in another order).
+the rest: given the whole SX graph, nlpsol spends a tenth of a second analysing it again)
+and the three Functions under the nlpsol options that take them, with nlpsol's own
+signatures. A solver built with them solves the same NLP, the derivatives' values those of
+the symbolic ones (bitwise on the U-turn; within 1e-13 where the free-speed interval's
+merged subexpressions sum in another order).
 """
 from __future__ import annotations
 
@@ -55,6 +55,7 @@ def _interval_derivatives(tr: Transcription, n_v: int):
 
 
 def _nonzeros(M: ca.SX) -> ca.SX:
+    """The structural nonzeros of ``M`` as a column, in CasADi's (column-major) order."""
     return ca.vertcat(*M.nonzeros()) if M.nnz() else ca.SX(0, 1)
 
 
@@ -67,17 +68,57 @@ def _sparsity(n_rows: int, n_cols: int, rows, cols) -> ca.Sparsity:
     return ca.Sparsity.triplet(n_rows, n_cols, [int(i) for i in rows], [int(i) for i in cols])
 
 
+def jacobian_pattern(interval: ca.Sparsity, rest: ca.Sparsity, V: np.ndarray,
+                     n_w: int) -> tuple[ca.Sparsity, np.ndarray]:
+    """(pattern, order): the NLP's constraint Jacobian pattern, and the permutation taking the
+    nonzeros stacked as [interval 0, ..., interval N-1, the rest] into its column-major
+    order. Interval k's rows are k m + its own rows (m rows an interval), its columns
+    ``V[:, k]``; the rest's rows follow the N m interval rows."""
+    m, N = interval.size1(), V.shape[1]
+    jr, jc = _triplet(interval)
+    rr, rc = _triplet(rest)
+    rows = np.concatenate([jr + k * m for k in range(N)] + [rr + N * m])
+    cols = np.concatenate([V[jc, k] for k in range(N)] + [rc])
+    order = np.lexsort((rows, cols))
+    pattern = _sparsity(N * m + rest.size1(), n_w, rows[order], cols[order])
+    if pattern.nnz() != rows.size:
+        raise AssertionError("two Jacobian entries on one element")
+    return pattern, order
+
+
+def hessian_pattern(interval: ca.Sparsity, rest: ca.Sparsity, V: np.ndarray,
+                    n_w: int) -> tuple[ca.Sparsity, np.ndarray, ca.DM]:
+    """(pattern, upper, summing) of the Lagrangian Hessian's upper triangle: its pattern, the
+    entries of the stacked interval Hessians (interval after interval, each its full
+    symmetric pattern ``interval``) that fall on or above the diagonal, and the 0/1 matrix
+    that sums those and the rest's entries (already upper, pattern ``rest``) into the
+    pattern's nonzeros, where intervals share a variable (the nodes, the horizon, the
+    globals)."""
+    hr, hc = _triplet(interval)
+    gr, gc = V[hr, :].T.ravel(), V[hc, :].T.ravel()
+    upper = np.flatnonzero(gr <= gc)
+    sr, sc = _triplet(rest)
+    rows = np.concatenate([gr[upper], sr])
+    cols = np.concatenate([gc[upper], sc])
+    element, where = np.unique(cols.astype(np.int64) * n_w + rows, return_inverse=True)
+    pattern = _sparsity(n_w, n_w, element % n_w, element // n_w)
+    summing = ca.DM(_sparsity(element.size, rows.size, where, np.arange(rows.size)), 1.0)
+    return pattern, upper, summing
+
+
 def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     """(nlp, options) for ``ca.nlpsol(name, "ipopt", nlp, {**ipopt_options, **options})``:
     ``nlp`` is ``tr.nlp`` on MX symbols, ``options`` the derivative Functions
     ``grad_f(x, p) -> (f, df/dx)``, ``jac_g(x, p) -> (g, dg/dx)`` and ``hess_lag(x, p, lam_f,
-    lam_g)`` -> the upper triangle of the Hessian of lam_f f + lam_g'g in x."""
+    lam_g)`` -> the upper triangle of the Hessian of lam_f f + lam_g'g in x. They are named
+    as nlpsol names its own, so that a compiled library of the solver (``solve.compiled``)
+    exports them under the names nlpsol looks for when it loads one."""
     w, P, f, g = (tr.nlp[k] for k in ("x", "p", "f", "g"))
     N, n_w, n_g = tr.intervals, w.numel(), g.numel()
     V = interval_columns(tr)
     n_v = V.shape[0]
-    g_k_of, jac_k, hess_k, J_sp, H_sp = _interval_derivatives(tr, n_v)
-    m = tr.interval.size1_out(0)  # rows per interval: the NLP's first N m rows, interval-wise
+    rows_k, jac_k, hess_k, J_sp, H_sp = _interval_derivatives(tr, n_v)
+    m = J_sp.size1()  # rows per interval: the NLP's first N m rows, interval after interval
     # the rest: boundary, node and terminal rows, and the Mayer objective (a few variables)
     g_rest = g[N * m:]
     lam_rest, sigma = ca.SX.sym("lam_rest", g_rest.numel()), ca.SX.sym("sigma")
@@ -85,38 +126,18 @@ def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     H_rest = ca.triu(ca.hessian(sigma * tr.mayer + ca.dot(lam_rest, g_rest), w)[0])
     rest = ca.Function("rest", [w, P, lam_rest, sigma],
                        [g_rest, _nonzeros(J_rest), _nonzeros(H_rest)])
-
-    # Jacobian: interval k's rows are k m + its local rows, its columns V[:, k]
-    jr, jc = _triplet(J_sp)
-    rr, rc = _triplet(J_rest.sparsity())
-    rows = np.concatenate([jr + k * m for k in range(N)] + [rr + N * m])
-    cols = np.concatenate([V[jc, k] for k in range(N)] + [rc])
-    order = np.lexsort((rows, cols))  # CasADi's column-major order of nonzeros
-    J_global = _sparsity(n_g, n_w, rows[order], cols[order])
-    if J_global.nnz() != rows.size:
-        raise AssertionError("two Jacobian entries on one element")
-
-    # Hessian, upper triangle: each interval's (symmetric) entries with global row <= column,
-    # summed where intervals share a variable (the nodes, the horizon, the globals)
-    hr, hc = _triplet(H_sp)
-    gr, gc = V[hr, :].T.ravel(), V[hc, :].T.ravel()  # interval after interval
-    upper = np.flatnonzero(gr <= gc)
-    sr, sc = _triplet(H_rest.sparsity())
-    rows = np.concatenate([gr[upper], sr])
-    cols = np.concatenate([gc[upper], sc])
-    element, where = np.unique(cols.astype(np.int64) * n_w + rows, return_inverse=True)
-    H_global = _sparsity(n_w, n_w, element % n_w, element // n_w)
-    summing = ca.DM(_sparsity(element.size, rows.size, where, np.arange(rows.size)), 1.0)
+    J_global, order = jacobian_pattern(J_sp, J_rest.sparsity(), V, n_w)
+    H_global, upper, summing = hessian_pattern(H_sp, H_rest.sparsity(), V, n_w)
 
     x, p = ca.MX.sym("x", n_w), ca.MX.sym("p", P.numel())
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
     v = ca.reshape(x[V.ravel(order="F").tolist()], n_v, N)
     fractions = p[tr.P.slice("mesh_fractions")].T
-    g_k, J_k = jac_k.map(N, [False, False, True], [False, False])(v, fractions, p)
     g_r, J_r, _ = rest(x, p, ca.MX.zeros(g_rest.numel()), 0)
-    jac_g = ca.Function("nlp_jac_g", [x, p], [ca.vertcat(ca.vec(g_k), g_r),
-                                          ca.MX(J_global, ca.vertcat(ca.vec(J_k), J_r)[
-                                              order.tolist()])],
+    g_of_jac, J_k = jac_k.map(N, [False, False, True], [False, False])(v, fractions, p)
+    jac_g = ca.Function("nlp_jac_g", [x, p],
+                        [ca.vertcat(ca.vec(g_of_jac), g_r),
+                         ca.MX(J_global, ca.vertcat(ca.vec(J_k), J_r)[order.tolist()])],
                         ["x", "p"], ["g", "jac_g_x"])
     H_k = hess_k.map(N, [False, False, True, False, True], [False])(
         v, fractions, p, ca.reshape(lam_g[:N * m], m, N), lam_f)
@@ -125,10 +146,9 @@ def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     hess_lag = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
                            [ca.MX(H_global, ca.mtimes(summing, entries))],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
-    grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.gradient(f, w)], ["x", "p"], ["f", "grad_f_x"])
-    g_k = g_k_of.map(N, [False, False, True], [False])(v, fractions, p)
+    grad_f = ca.Function("nlp_grad_f", [w, P], [f, ca.gradient(f, w)], ["x", "p"],
+                         ["f", "grad_f_x"])
+    g_mapped = rows_k.map(N, [False, False, True], [False])(v, fractions, p)
     nlp = {"x": x, "p": p, "f": ca.Function("f", [w, P], [f])(x, p),
-           "g": ca.vertcat(ca.vec(g_k), g_r)}
-    # named as nlpsol names its own, so that a compiled library of the solver (solve.compiled)
-    # exports them under the names nlpsol looks for when it loads one
+           "g": ca.vertcat(ca.vec(g_mapped), g_r)}
     return nlp, {"grad_f": grad_f, "jac_g": jac_g, "hess_lag": hess_lag}
