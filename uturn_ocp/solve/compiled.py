@@ -41,26 +41,28 @@ ENV = "UTURN_OCP_COMPILED"
 COMPILER = "gcc"
 """The C compiler, looked up on PATH."""
 CFLAGS = ("-O1",)
-"""gcc -O1: the compiled evaluations make a solve 10-14 % faster than CasADi's in-memory
-ones; compiling takes 50-80 s (bicycle) and 80-125 s (four-wheel) at the default mesh, once.
--O0 compiles in 17-30 s but solves no faster than in memory (docs/performance.md)."""
+"""gcc -O1: a solve from the compiled library takes 0.84-1.03 of the in-memory time (U-turn)
+and 0.85 (hairpin); compiling takes 4-6 s (U-turn models) and 35-37 s (hairpin models) at the
+default mesh, once, since the derivatives are assembled per interval (50-125 s and 511-700 s
+before). -O0, measured on the previous code, compiled faster but solved no faster than in
+memory (docs/performance.md)."""
 COMPILE_TIMEOUT = 1800.0
 """Longest a compilation may take [s]; then the in-memory build is used."""
 GCC_MEMORY_PER_BYTE = 170.0
 """gcc's least peak memory per byte of generated C [bytes], for a first check before
-compiling (measured 120-160 on the NVF models, and over 570 for a tabulated grip curve:
-the NLP's derivatives are a few huge straight-line functions, and gcc's memory grows faster
-than they do). The compiler also runs under an address-space limit of the same budget."""
+compiling (measured 120-160 on the NVF models, and over 570 for a tabulated grip curve,
+when the derivatives were a few huge straight-line functions, before they were assembled
+per interval). The compiler also runs under an address-space limit of the same budget."""
 AUTO_POINTS = 160
 """Largest mesh (intervals x degree) compiled on first use: the default mesh (40 x 4). The
-compile time and gcc's memory grow faster than the mesh (a -O1 compile of N = 80 takes
-minutes and gigabytes), so a convergence study or a refinement does not start one per mesh
-unasked; a larger mesh is compiled by the precompile command."""
+C grows with the mesh (the NVF bicycle's 0.67, 2.3 and 4.4 MB at N = 40, 160 and 320), so a
+convergence study or a refinement does not start a compilation per mesh unasked; a larger
+mesh is compiled by the precompile command."""
 AUTO_SOURCE_BYTES = 16e6
-"""Largest generated C compiled on first use [bytes]: the default mesh of the bundled NVF
-models is 8.3 MB (bicycle) and 11.6 MB (four-wheel), compiled in 1-2 minutes; a tabulated
-grip curve makes 13-28 MB, which took gcc 5 minutes and more, so it is left to the
-precompile command."""
+"""Largest generated C compiled on first use [bytes]: at the default mesh the bundled
+problems make 0.67-1.04 MB (U-turn, the tabulated grip curve included) and 1.7-1.9 MB
+(hairpin), so every one of them is compiled on first use; before the derivatives were
+assembled per interval they made 8-28 MB and took gcc up to minutes."""
 LOCK_STALE = 3600.0
 """A lock file older than this is left over from a killed compilation [s]."""
 
