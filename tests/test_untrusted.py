@@ -92,7 +92,8 @@ CASES = [
      2, ["--resume", "no sweep.csv to resume"]),
     ("crawling-speed", lambda t: ["solve", "--set", "manoeuvre.speed=0.001"],
      2, ["manoeuvre.speed", ">= 2"]),
-    ("huge-mesh", lambda t: ["solve", "-N", "5000"], 2, ["transcription.intervals", "5000"]),
+    ("huge-mesh", lambda t: ["solve", "-N", "5000", "--set", "solver.max_wall_time=1"],
+     2, ["transcription.intervals", "5000", "solver.max_wall_time"]),
     # --- more of our own ---
     ("ipopt-option-file", lambda t: ["solve", "--set", "solver.ipopt={option_file_name: x.opt}"],
      2, ["solver.ipopt.option_file_name", "reads"]),
@@ -379,3 +380,18 @@ def test_docs_list_every_allowed_ipopt_option():
     text = (ROOT / "docs" / "input.md").read_text()
     for name in (*ALLOWED, *ACTS_ON_THE_MACHINE):
         assert f"| `{name}` |" in text, name
+
+
+def test_a_mesh_that_does_not_fit_in_memory_is_refused_before_it_is_built(monkeypatch):
+    """With 1 GB available, N = 5000 (an estimated 2.5 GB: 100 MB + 0.12 MB per collocation
+    point) is a ProblemError naming transcription.intervals and the estimate, raised before
+    any build; the default mesh (0.12 GB) passes."""
+    from uturn_ocp.solve import nlp
+    from uturn_ocp.transcription import Structure
+    monkeypatch.setattr(nlp, "available_memory", lambda: 1e9)
+    problem = uo.load_problem()
+    with pytest.raises(ProblemError) as info:
+        nlp.check_resources(Structure.of(problem, "four_wheel", 5000), 1e4)
+    text = str(info.value)
+    assert "transcription.intervals" in text and "2.5 GB" in text and "5000" in text
+    assert nlp.check_resources(Structure.of(problem, "four_wheel"), 1e4) is not None

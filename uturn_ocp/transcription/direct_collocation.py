@@ -36,9 +36,10 @@ from .mesh import graded
 
 MEMORY_BASE = 100e6
 """Memory of the interpreter, CasADi and a small NLP [bytes]."""
-MEMORY_PER_POINT = 0.23e6
-"""Memory per collocation point of the NLP, its derivatives and IPOPT's KKT data [bytes]."""
-BUILD_TIME_PER_POINT = 0.005
+MEMORY_PER_POINT = 0.12e6
+"""Memory per collocation point of the NLP, its derivatives and IPOPT's KKT data [bytes]:
+the larger of the measured 0.047 MB (four-wheel U-turn) and 0.11 MB (free-speed hairpin)."""
+BUILD_TIME_PER_POINT = 0.0002
 """Build time per collocation point, on the low side of what was measured [s]."""
 
 
@@ -79,16 +80,18 @@ class Structure:
         return self.method.transcribe(self.ocp())
 
     def memory_estimate(self) -> float:
-        """Memory to build and solve this NLP [bytes], estimated from measurements of the
-        four-wheel model (N = 40 ... 1280, Radau degree 4: 107 MB, 359 MB, 1.2 GB peak
-        RSS): a base for the interpreter and CasADi, and MEMORY_PER_POINT per collocation
-        point."""
+        """Memory to build and solve this NLP [bytes]: a base for the interpreter and
+        CasADi, and MEMORY_PER_POINT per collocation point. Measured peak RSS of a build
+        and a cold solve, Radau degree 4, with the derivatives assembled per interval:
+        the four-wheel U-turn 138 MB at N = 320 and 319 MB at N = 1280; the four-wheel
+        hairpin 155 MB at N = 160 and 369 MB at N = 640."""
         return MEMORY_BASE + MEMORY_PER_POINT * self.method.intervals * self.method.degree
 
     def build_time_estimate(self) -> float:
         """Time to build this NLP [s], a lower estimate: BUILD_TIME_PER_POINT per collocation
-        point (the four-wheel model measured 1.8 s at N = 40 and 91 s at N = 1280, Radau
-        degree 4, on a busy 2-core machine; about half that on a quiet one)."""
+        point. Radau degree 4, the derivatives assembled per interval: the four-wheel U-turn
+        measured 0.28 s at N = 320 and 1.67 s at N = 1280, the four-wheel hairpin 0.30 s at
+        N = 160 and 1.43 s at N = 640, on a 2-core machine."""
         return BUILD_TIME_PER_POINT * self.method.intervals * self.method.degree
 
     def parameter_layout(self) -> Layout:
