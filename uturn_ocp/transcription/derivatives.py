@@ -124,8 +124,10 @@ def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     lam_rest, sigma = ca.SX.sym("lam_rest", g_rest.numel()), ca.SX.sym("sigma")
     J_rest = ca.jacobian(g_rest, w)
     H_rest = ca.triu(ca.hessian(sigma * tr.mayer + ca.dot(lam_rest, g_rest), w)[0])
-    rest = ca.Function("rest", [w, P, lam_rest, sigma],
-                       [g_rest, _nonzeros(J_rest), _nonzeros(H_rest)])
+    # three Functions, so that each of IPOPT's evaluations computes only its own part
+    rest_g = ca.Function("rest_g", [w, P], [g_rest])
+    rest_jac = ca.Function("rest_jac", [w, P], [_nonzeros(J_rest)])
+    rest_hess = ca.Function("rest_hess", [w, P, lam_rest, sigma], [_nonzeros(H_rest)])
     J_global, order = jacobian_pattern(J_sp, J_rest.sparsity(), V, n_w)
     H_global, upper, summing = hessian_pattern(H_sp, H_rest.sparsity(), V, n_w)
 
@@ -133,16 +135,16 @@ def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
     v = ca.reshape(x[V.ravel(order="F").tolist()], n_v, N)
     fractions = p[tr.P.slice("mesh_fractions")].T
-    g_r, J_r, _ = rest(x, p, ca.MX.zeros(g_rest.numel()), 0)
+    g_r = rest_g(x, p)
     g_of_jac, J_k = jac_k.map(N, [False, False, True], [False, False])(v, fractions, p)
     jac_g = ca.Function("nlp_jac_g", [x, p],
                         [ca.vertcat(ca.vec(g_of_jac), g_r),
-                         ca.MX(J_global, ca.vertcat(ca.vec(J_k), J_r)[order.tolist()])],
+                         ca.MX(J_global, ca.vertcat(ca.vec(J_k), rest_jac(x, p))[
+                             order.tolist()])],
                         ["x", "p"], ["g", "jac_g_x"])
     H_k = hess_k.map(N, [False, False, True, False, True], [False])(
         v, fractions, p, ca.reshape(lam_g[:N * m], m, N), lam_f)
-    _, _, H_r = rest(x, p, lam_g[N * m:], lam_f)
-    entries = ca.vertcat(ca.vec(H_k)[upper.tolist()], H_r)
+    entries = ca.vertcat(ca.vec(H_k)[upper.tolist()], rest_hess(x, p, lam_g[N * m:], lam_f))
     hess_lag = ca.Function("nlp_hess_l", [x, p, lam_f, lam_g],
                            [ca.MX(H_global, ca.mtimes(summing, entries))],
                            ["x", "p", "lam_f", "lam_g"], ["triu_hess_gamma_x_x"])
