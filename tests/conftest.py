@@ -13,18 +13,13 @@ def cli_here(capsys, monkeypatch):
     costs a second of interpreter start and imports each): ``run(*args, cwd=None)`` ->
     CompletedProcess with the exit code, stdout and stderr. The subprocess tests of
     test_cli.py keep the command as a user runs it."""
-    from uturn_ocp import cli
+    from cli_runs import run_cli
 
     def run(*args, cwd=None):
         if cwd is not None:
             monkeypatch.chdir(cwd)
-        capsys.readouterr()
-        argv = [str(a) for a in args]
-        try:
-            code = cli.main(argv)
-        except SystemExit as exc:  # argparse
-            code = exc.code
-        out, err = capsys.readouterr()
-        return subprocess.CompletedProcess(["uturn_ocp", *argv], code, out, err)
+        capsys.readouterr()  # what earlier steps of the test printed
+        code, out, err = run_cli(args, capsys)
+        return subprocess.CompletedProcess(["uturn_ocp", *map(str, args)], code, out, err)
 
     return run

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from uturn_ocp import cli
 from uturn_ocp.analysis import sensitivity
 from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
+
+from cli_runs import run_cli
 
 N = 20
 PROBLEMS = {p.stem: p for p in uo.bundled_problems()}
@@ -202,12 +203,6 @@ def test_rival_extremes_make_the_radius_one_sided():
     double = {"y": np.abs(np.sin(2 * np.pi * t))}  # two equal peaks
     assert UTurn.metric_weights(single)["ties"] == ()
     assert "effective_radius" in UTurn.metric_weights(double)["ties"]
-
-
-def run_cli(args, capsys):
-    code = cli.main([str(a) for a in args])
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 @pytest.mark.slow

@@ -22,6 +22,8 @@ from uturn_ocp import cli, config
 from uturn_ocp.config import ProblemError
 from uturn_ocp.studies import CSV_NAME, JSON_NAME
 
+from cli_runs import run_cli
+
 ROOT = Path(__file__).resolve().parents[1]
 NVF = ROOT / "problems" / "nvf.yaml"
 TABLE = ROOT / "problems" / "nvf_dugoff_table.yaml"
@@ -42,16 +44,6 @@ def write(folder: Path, name: str, text: str | bytes) -> Path:
 
 def snapshot(folder: Path) -> dict:
     return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
-
-
-def run_cli(args, capsys) -> tuple[int, str, str]:
-    """The command line in this process: (exit code, stdout, stderr)."""
-    try:
-        code = cli.main([str(a) for a in args])
-    except SystemExit as exc:  # argparse
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 ALIAS_BOMB = "\n".join(
