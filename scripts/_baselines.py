@@ -40,10 +40,7 @@ def reference(problem, model: str, intervals: int | None = None) -> Reference:
     tr = nlp.transcription(problem, model, intervals)
     if tr.ocp.globals.size or not tr.ocp.horizon.free:
         raise SystemExit("the baselines transcribe the time objective (free horizon) only")
-    man = tr.ocp.manoeuvre
-    _, guess = man.reference(problem, tr.model)
-    P = tr.parameters(problem, man.scales(problem, guess))
-    w0 = tr.start_point(P, man.start(problem, guess))
+    P, w0 = nlp.default_start(problem, tr)
     s_x, s_u, s_z = tr.scale_values(P)
     return Reference(tr.model, tr.ocp, tr.model_parameters(P), tr.values(P), s_x, s_u, s_z,
                      tr.fractions(P), tr.nodes(w0, P), tr.method.scheme, tr.method.degree,
@@ -75,10 +72,7 @@ def symbolic(problem, model: str, kind: str = "cold"):
 def solve_symbolic(problem, tr, solver) -> tuple[float, int, dict]:
     """One solve of ``symbolic``'s solver from the tool's default start: (seconds,
     iterations, the solution sampled as ``Transcription.sample`` gives it)."""
-    man = tr.ocp.manoeuvre
-    _, guess = man.reference(problem, tr.model)
-    P = tr.parameters(problem, man.scales(problem, guess))
-    w0 = tr.start_point(P, man.start(problem, guess))
+    P, w0 = nlp.default_start(problem, tr)
     began = time.perf_counter()
     sol = solver(x0=w0, p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
     seconds = time.perf_counter() - began

@@ -43,10 +43,7 @@ def stagewise(tr, problem):
         raise SystemExit("the stage-wise layout here is the U-turn's time objective only")
     N, d = tr.intervals, tr.method.degree
     nx, nu, nz = m.x.size, m.u.size, m.z.size
-    man = ocp.manoeuvre
-    _, guess = man.reference(problem, m)
-    P = tr.parameters(problem, man.scales(problem, guess))
-    w0 = tr.start_point(P, man.start(problem, guess))
+    P, w0 = nlp.default_start(problem, tr)
     Psym, q = tr.P.symbols("P")
     s_x = ca.vertcat(*[q[n] for n in ocp.scaled_by(m.x)])
     nk = tr.interval.size1_out(0)

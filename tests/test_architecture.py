@@ -190,9 +190,7 @@ def test_fixed_horizon():
                     objective=lambda T_scaled, g: 0)
     tr = DirectCollocation("radau", 4, N).transcribe(fixed)
     assert "T" not in tr.index and "scale_T" not in tr.ocp.scale_names
-    man = ocp.manoeuvre
-    _, guess = man.reference(problem, tr.model)
-    P = tr.parameters(problem, man.scales(problem, guess))
+    _, _, P = nlp.parameters(problem, tr)
     solver = ca.nlpsol("fixed", "ipopt", tr.nlp, {"ipopt.print_level": 0, "print_time": False,
                                                    "ipopt.sb": "yes", "ipopt.tol": 1e-10})
     x0 = tr.start_point(P, free.polynomial().start())

@@ -191,10 +191,7 @@ def test_the_assembled_solver_reaches_the_symbolic_solvers_point(name, model):
     plain = ca.nlpsol("plain", "ipopt", tr.nlp, options)
     assembled_nlp, functions = derivatives.for_ipopt(tr)
     assembled = ca.nlpsol("assembled", "ipopt", assembled_nlp, {**options, **functions})
-    manoeuvre = tr.ocp.manoeuvre
-    _, guess = manoeuvre.reference(problem, tr.model)
-    P = tr.parameters(problem, manoeuvre.scales(problem, guess))
-    x0 = tr.start_point(P, manoeuvre.start(problem, guess))
+    P, x0 = nlp.default_start(problem, tr)
     bounds = dict(lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
     a, b = assembled(x0=x0, p=P, **bounds), plain(x0=x0, p=P, **bounds)
     assert assembled.stats()["success"] and plain.stats()["success"]

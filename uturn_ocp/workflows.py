@@ -16,7 +16,7 @@ from .analysis import sensitivity
 from .analysis.results import Result, result_of
 from .analysis.verify import verify, verify_all
 from .config.schema import Problem
-from .models import PAIR, registry, validity
+from .models import registry, validity
 from .ocp.base import Start
 from .solve import nlp, refinement, strategies
 from .transcription import Structure

@@ -298,6 +298,23 @@ class Solution:
         return self.transcription.ocp.manoeuvre.metrics(self.trajectory())
 
 
+def parameters(problem: Problem, tr: Transcription,
+               fractions: np.ndarray | None = None) -> tuple[SteadyState, object, np.ndarray]:
+    """(steady state, guess, P): the manoeuvre's reference for ``problem`` (its steady state
+    and the guess the scales and the default start come from) and the NLP parameter vector
+    on ``tr`` in those scales (``fractions``: the mesh, None for the default one)."""
+    manoeuvre = tr.ocp.manoeuvre
+    steady, guess = manoeuvre.reference(problem, tr.model)
+    return steady, guess, tr.parameters(problem, manoeuvre.scales(problem, guess), fractions)
+
+
+def default_start(problem: Problem, tr: Transcription) -> tuple[np.ndarray, np.ndarray]:
+    """(P, x0): the parameters and the manoeuvre's default start point in w, the inputs of a
+    cold solve from the default start (what :func:`solve` gives IPOPT without a warm start)."""
+    _, guess, P = parameters(problem, tr)
+    return P, tr.start_point(P, tr.ocp.manoeuvre.start(problem, guess))
+
+
 def _usable(warm: dict | None, tr: Transcription) -> bool:
     return bool(warm) and np.asarray(warm["w"]).size == tr.lbw.size
 
@@ -322,8 +339,7 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
         raise ArgumentError("kind", kind, f"must be one of {tuple(OPTION_SETS)}")
     b = built(problem, model, intervals, kind)
     manoeuvre = tr.ocp.manoeuvre
-    steady, guess = manoeuvre.reference(problem, tr.model)
-    P = tr.parameters(problem, manoeuvre.scales(problem, guess), fractions)
+    steady, guess, P = parameters(problem, tr, fractions)
     args = dict(p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
     if use_warm:
         args.update(x0=warm["w"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"])
