@@ -140,3 +140,25 @@ def test_cli_verify_json_and_exit_codes():
     bad = run("--verify", "--verify-tol", "0")
     assert bad.returncode == 2 and "--verify-tol" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_a_limit_excess_is_located_by_time_and_entry():
+    """The worst excess of each limit comes with where it is: the sample's time and, for a
+    limit per axle or per tyre, which one (a synthetic simulation, three samples)."""
+    model = build("four_wheel", TyreModel.of(NVF.tyre))
+    t = np.array([0.0, 0.5, 1.0])
+    h = np.zeros((t.size, model.h.size))
+    slip = model.h.slice("slip")
+    h[1, slip.start + 1] = 1.2                      # the rear axle at 1.2 x its slip limit
+    loads = {f"Fz_{w}": np.full(t.size, 500.0) for w in ("fl", "fr", "rl", "rr")}
+    loads["Fz_fr"][2] = -7.0                        # the front-right tyre pulls on the road
+    columns = {**loads, "delta": np.zeros(t.size), "delta_rate": np.zeros(t.size)}
+    sim = verify.Simulation(t, columns, h, np.full_like(h, 0.1), np.array([-1, 0, 0]), True, "")
+    values = {"m": 300.0, "delta_max": 0.45, "delta_rate_max": 1.0}
+    out = verify.limit_excess(model, sim, values)
+    value, scale, where = out["slip"]
+    assert value == pytest.approx(0.2 * 0.1) and scale == pytest.approx(0.1)
+    assert where == "at t = 0.500 s, rear axle"
+    assert out["wheel_load"][0] == pytest.approx(7.0)
+    assert out["wheel_load"][2] == "at t = 1.000 s, fr tyre"
+    assert out["steer"][2] == "at t = 0.000 s"     # one entry: no part named

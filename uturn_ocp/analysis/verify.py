@@ -28,7 +28,7 @@ import numpy as np
 from ..config.errors import ArgumentError
 from ..config.schema import Problem
 from ..models import G, WHEELS
-from ..models.base import VehicleModel
+from ..models.base import WHEEL_LOAD, VehicleModel
 from ..models.road import geometry
 from ..solve import nlp
 from .results import Result
@@ -220,27 +220,39 @@ class Verification:
         return out
 
 
-def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
-    """{limit name: (worst excess in the limit's unit, its scale)} on the simulated grid:
-    each path limit of the model, every tyre's load (a physical requirement whether or not the
-    model constrains it) and each limited state, control and algebraic. ``values``: the NLP
-    parameters
-    by name (the limits)."""
+def limit_excess(model: VehicleModel, sim: Simulation, values: dict,
+                 variable: str = "t") -> dict:
+    """{limit name: (worst excess in the limit's unit, its scale, where)} on the simulated
+    grid: each path limit of the model, every tyre's load (a physical requirement whether or
+    not the model constrains it) and each limited state, control and algebraic. ``values``:
+    the NLP parameters by name (the limits); ``where``: the worst sample's independent
+    variable (``variable``, t or s) and, for a limit of several entries, which one
+    (``PathLimit.parts``)."""
     out = {}
+
+    def worst(name, excess, scale, parts=()):
+        """``excess`` (n,) or (n, k), the k entries named ``parts``."""
+        excess = np.asarray(excess, float).reshape(sim.t.size, -1)
+        i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        unit = "m" if variable == "s" else "s"
+        where = f"at {variable} = {sim.t[i]:.3f} {unit}"
+        if len(parts) == excess.shape[1] > 1:
+            where += f", {parts[j]}"
+        out[name] = (float(excess[i, j]), float(np.max(scale)), where)
+
     for lim in model.path_limits:
         if lim.name == "wheel_load":
             continue
         block = model.h.slice(lim.name)
         h, scale = sim.h[:, block], sim.h_scale[:, block]
-        excess = np.maximum(h - lim.upper, lim.lower - h) * scale
-        out[lim.name] = (float(np.max(excess)), float(np.max(scale)))
+        worst(lim.name, np.maximum(h - lim.upper, lim.lower - h) * scale, scale, lim.parts)
     loads = np.column_stack([sim[f"Fz_{w}"] for w in WHEELS])
-    out["wheel_load"] = (float(np.max(-loads)), values["m"] * G)
+    worst("wheel_load", -loads, values["m"] * G, WHEEL_LOAD.parts)
     for layout in (model.x, model.u, model.z):
         for e in layout:
             if e.limit is not None:
                 bound = values[e.limit]
-                out[e.label or e.name] = (float(np.max(np.abs(sim[e.name]))) - bound, bound)
+                worst(e.label or e.name, np.abs(sim[e.name]) - bound, bound)
     return out
 
 
@@ -322,7 +334,7 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
         chi_error = float(sim.course_angle[-1] - result.heading_change)
     worst = int(np.argmax(position))
 
-    excess = limit_excess(model, sim, values)
+    excess = limit_excess(model, sim, values, variable)
     failures = []
     if position[worst] > position_tol:
         where = f"s = {t_nodes[worst]:.3f} m" if variable == "s" else f"t = {t_nodes[worst]:.3f} s"
@@ -332,17 +344,17 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
         failures.append(f"heading deviation {heading:.3g} rad > {heading_tol:.3g} rad")
     if abs(chi_error) > heading_tol:
         failures.append(f"final course-angle error {chi_error:.3g} rad > {heading_tol:.3g} rad")
-    for name, (value, scale) in excess.items():
+    for name, (value, scale, where) in excess.items():
         if value > constraint_tol * scale:
             failures.append(f"{name.replace('_', ' ')} violation {value:.3g} > "
-                            f"{constraint_tol:g} x limit")
+                            f"{constraint_tol:g} x limit {where}")
     status = "failed" if failures else "passed"
     reason = "; ".join(failures) + _fold_hint(model) if failures else (
         f"re-integration within {position_tol * 100:.3g} cm and {heading_tol:.3g} rad; "
         "limits kept between the nodes")
     return Verification(result.model, status, reason, float(position[worst]),
                         float(t_nodes[worst]), heading, chi_error, time_gap,
-                        {k: max(v, 0.0) for k, (v, _) in excess.items()}, **tols,
+                        {k: max(v, 0.0) for k, (v, _, _) in excess.items()}, **tols,
                         grid_points=int(sim.t.size))
 
 

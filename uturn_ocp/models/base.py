@@ -74,10 +74,15 @@ class PathLimit:
     lower: float
     upper: float
     description: str
+    parts: tuple = ()
+    """What each of the ``size`` entries is (empty: one entry, or not worth naming)."""
 
 
-SLIP = PathLimit("slip", "rad", 2, -1.0, 1.0, "axle slip angles within the slip limit")
-WHEEL_LOAD = PathLimit("wheel_load", "N", 4, 0.0, np.inf, "no tyre pulls on the road")
+TYRES = tuple(f"{w} tyre" for w in WHEELS)
+"""The entries of a limit per tyre."""
+SLIP = PathLimit("slip", "rad", 2, -1.0, 1.0, "axle slip angles within the slip limit",
+                 ("front axle", "rear axle"))
+WHEEL_LOAD = PathLimit("wheel_load", "N", 4, 0.0, np.inf, "no tyre pulls on the road", TYRES)
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,7 +20,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .base import CHASSIS_PARAMS, SLIP, STEER_PARAMS, WHEEL_LOAD, PathLimit, VehicleModel
+from .base import (CHASSIS_PARAMS, SLIP, STEER_PARAMS, TYRES, WHEEL_LOAD, PathLimit,
+                   VehicleModel)
 from .blocks import (G, WHEELS, cg_distances, downforce, drag, free_speed_loads, slip_angles,
                      wheel_shares)
 from .layout import Entry, Layout
@@ -124,7 +125,7 @@ OUTPUTS = Layout.of(
 
 ELLIPSE = PathLimit("ellipse", "-", 4, -np.inf, 0.0,
                     "friction ellipse F_x^2 + (lambda F_y)^2 - (lambda D)^2 <= 0 per tyre, "
-                    "in units of (lambda m g / 4)^2")
+                    "in units of (lambda m g / 4)^2", TYRES)
 POWER = PathLimit("power", "W", 1, -np.inf, 1.0, "drive power F_drive V <= P_max")
 EXCLUSIVE_TOL = 1e-3
 """Drive and brake exclusion, relaxed: (F_d / F_d,max) (F_b / F_b,max) <= this [-]."""

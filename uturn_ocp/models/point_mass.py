@@ -46,7 +46,8 @@ OUTPUTS = Layout.of(
 ELLIPSE = PathLimit("ellipse", "-", 1, -np.inf, 0.0,
                     "(F_lon/lambda)^2 + F_lat^2 <= (4 D(F_z/4))^2 in units of (m g)^2")
 DRIVE = PathLimit("drive", "-", 2, -np.inf, 1.0,
-                  "F_lon <= F_drive,max and -F_lon <= F_brake,max (in units of each)")
+                  "F_lon <= F_drive,max and -F_lon <= F_brake,max (in units of each)",
+                  ("drive", "brake"))
 LIMITS = (ELLIPSE, DRIVE, POWER, SPEED)
 
 
