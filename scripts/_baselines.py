@@ -9,12 +9,15 @@ baseline for the derivatives assembled per interval.
 """
 from __future__ import annotations
 
+import argparse
+import json
 import time
 from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
 
+import uturn_ocp as uo
 from uturn_ocp.models import registry
 from uturn_ocp.solve import nlp
 from uturn_ocp.transcription import Structure
@@ -77,3 +80,14 @@ def solve_symbolic(problem, tr, solver) -> tuple[float, int, dict]:
     sol = solver(x0=w0, p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
     seconds = time.perf_counter() - began
     return seconds, int(solver.stats()["iter_count"]), tr.sample(np.asarray(sol["x"]).ravel(), P)
+
+
+def main(run, description: str) -> None:
+    """A baseline script's command line: ``run(problem, model) -> dict`` on the bundled
+    problem, ``--model`` (default bicycle), ``--json`` for one JSON line."""
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--model", default="bicycle")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    out = run(uo.load_problem(), args.model)
+    print(json.dumps(out) if args.json else out)

@@ -11,8 +11,6 @@ Opti), the solve call (nlpsol set-up at the first solve included), iterations, T
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import os
 import time
@@ -22,12 +20,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 
-import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.models import TyreModel, registry  # noqa: E402
 from uturn_ocp.solve.nlp import LIGHT_MUMPS  # noqa: E402
 from uturn_ocp.transcription.collocation import coefficients  # noqa: E402
 
-from _baselines import limits, radius, reference  # noqa: E402
+from _baselines import main, limits, radius, reference  # noqa: E402
 
 
 def build(problem, model_name: str, ref):
@@ -106,14 +103,5 @@ def run(problem, model_name: str) -> dict:
             "R_eff": radius(sol.value(y))}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", default="bicycle")
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args()
-    out = run(uo.load_problem(), args.model)
-    print(json.dumps(out) if args.json else out)
-
-
 if __name__ == "__main__":
-    main()
+    main(run, __doc__.splitlines()[0])

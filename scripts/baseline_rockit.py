@@ -16,8 +16,6 @@ grid as a column.
 """
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import os
 import time
@@ -28,12 +26,11 @@ import casadi as ca  # noqa: E402
 import numpy as np  # noqa: E402
 import rockit  # noqa: E402
 
-import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.models import TyreModel, registry  # noqa: E402
 from uturn_ocp.solve.nlp import LIGHT_MUMPS  # noqa: E402
 from uturn_ocp.transcription.collocation import coefficients  # noqa: E402
 
-from _baselines import limits, radius, reference  # noqa: E402
+from _baselines import main, limits, radius, reference  # noqa: E402
 
 
 def build(problem, model_name: str, ref):
@@ -114,14 +111,5 @@ def run(problem, model_name: str) -> dict:
             "R_eff": radius(np.r_[np.ravel(y_nodes), np.ravel(y_roots)])}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", default="bicycle")
-    parser.add_argument("--json", action="store_true")
-    args = parser.parse_args()
-    out = run(uo.load_problem(), args.model)
-    print(json.dumps(out) if args.json else out)
-
-
 if __name__ == "__main__":
-    main()
+    main(run, __doc__.splitlines()[0])
