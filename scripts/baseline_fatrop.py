@@ -26,6 +26,7 @@ import argparse
 import os
 import statistics
 import time
+from dataclasses import dataclass
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -36,8 +37,27 @@ import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
 
 
-def stagewise(tr, problem):
-    """(nlp, bounds, x0, P, fatrop structure options, T of a solution vector) of ``tr``."""
+@dataclass
+class Stagewise:
+    """The tool's NLP ``tr`` in stage order: the NLP, its bounds, the default start and
+    parameters, fatrop's structure options, and ``where``: the index in the tool's w of each
+    stage-wise variable (every copy of T at T's)."""
+    nlp: dict
+    bounds: dict
+    x0: np.ndarray
+    P: np.ndarray
+    structure: dict
+    where: np.ndarray
+
+    def tool_point(self, v) -> np.ndarray:
+        """The tool's w of a stage-wise solution ``v`` (T from the first stage)."""
+        _, first = np.unique(self.where, return_index=True)  # w's indices, sorted
+        return np.asarray(v, float).ravel()[first]
+
+
+def stagewise(tr, problem) -> Stagewise:
+    """The stage-wise layout of ``tr`` (see the module docstring), from ``problem``'s
+    default start."""
     ocp, m = tr.ocp, tr.model
     if not ocp.horizon.free or ocp.globals.size:
         raise SystemExit("the stage-wise layout here is the U-turn's time objective only")
@@ -49,11 +69,12 @@ def stagewise(tr, problem):
     nk = tr.interval.size1_out(0)
     lo_k, hi_k = tr.lbg[:nk], tr.ubg[:nk]
     idx = tr.index
-    w, lbw, ubw, x0, g, lbg, ubg, ng = [], [], [], [], [], [], [], []
+    w, lbw, ubw, x0, g, lbg, ubg, ng, at = [], [], [], [], [], [], [], [], []
 
     def variable(name, n, where):
         v = ca.SX.sym(name, n)
         w.append(v)
+        at.append(np.atleast_1d(where))
         lbw.append(tr.lbw[where])
         ubw.append(tr.ubw[where])
         x0.append(w0[where])
@@ -99,8 +120,16 @@ def stagewise(tr, problem):
                  "nu": [d * nx + nu + d * nz] * N + [0], "ng": ng,
                  "equality": list(map(bool, lbg == ubg))}
     bounds = dict(lbx=np.concatenate(lbw), ubx=np.concatenate(ubw), lbg=lbg, ubg=ubg)
-    scale_T = tr.values(P)["scale_T"]
-    return problem_nlp, bounds, np.concatenate(x0), P, structure, lambda v: v[nx] * scale_T
+    return Stagewise(problem_nlp, bounds, np.concatenate(x0), P, structure,
+                     np.concatenate(at).astype(int))
+
+
+def fatrop_solver(layout: Stagewise, problem) -> ca.Function:
+    """fatrop on ``layout``, the problem's tolerance and iteration limit."""
+    return ca.nlpsol("stagewise", "fatrop", layout.nlp, {
+        **layout.structure, "expand": True, "print_time": False,
+        "fatrop": {"print_level": 0, "tol": problem.solver.tol,
+                   "max_iter": problem.solver.max_iter}})
 
 
 def main() -> None:
@@ -112,23 +141,18 @@ def main() -> None:
     args = parser.parse_args()
     problem = uo.load_problem(args.problem)
     tr = nlp.transcription(problem, args.model, args.intervals)
-    problem_nlp, bounds, x0, P, structure, final_time = stagewise(tr, problem)
+    layout = stagewise(tr, problem)
     start = time.perf_counter()
-    fatrop = ca.nlpsol("stagewise", "fatrop", problem_nlp, {
-        **structure, "expand": True, "print_time": False,
-        "fatrop": {"print_level": 0, "tol": problem.solver.tol,
-                   "max_iter": problem.solver.max_iter}})
-    build = time.perf_counter() - start
-    solvers = {"fatrop": (fatrop, build)}
+    solvers = {"fatrop": (fatrop_solver(layout, problem), time.perf_counter() - start)}
     start = time.perf_counter()
-    ipopt = ca.nlpsol("stagewise", "ipopt", problem_nlp, nlp.ipopt_options(problem.solver))
+    ipopt = ca.nlpsol("stagewise", "ipopt", layout.nlp, nlp.ipopt_options(problem.solver))
     solvers["IPOPT, stage-wise"] = (ipopt, time.perf_counter() - start)
     tool = [nlp.solve(problem, args.model, args.intervals)]
     times, last = {name: [] for name in solvers}, {}
     for _ in range(args.repeats):  # interleaved with the tool's solve
         for name, (solver, _) in solvers.items():
             start = time.perf_counter()
-            sol = solver(x0=x0, p=P, **bounds)
+            sol = solver(x0=layout.x0, p=layout.P, **layout.bounds)
             times[name].append(time.perf_counter() - start)
             last[name] = sol, solver.stats()
         tool.append(nlp.solve(problem, args.model, args.intervals))
@@ -139,7 +163,7 @@ def main() -> None:
           f"{tool[-1].iterations:4d} it  {tool[-1].status}  T {T_tool:.9f} s")
     for name, (solver, built) in solvers.items():
         sol, stats = last[name]
-        T = final_time(np.asarray(sol["x"]).ravel())
+        T = tr.horizon(layout.P, layout.tool_point(sol["x"]))
         print(f"  {name:<18} build {built:6.3f} s  solve {statistics.median(times[name]):6.3f} s"
               f"  {stats.get('iter_count'):4d} it  {stats.get('return_status')}  "
               f"T {T:.9f} s  dT/T {(T - T_tool) / T_tool:+.1e}")

@@ -10,7 +10,8 @@ Sections (every case interleaved with the ones it is compared with, A B A B ...,
    compiled library, ``solve.compiled``) and the baseline, the same NLP on nlpsol's own
    symbolic derivatives (the build before ``transcription.derivatives``);
 2. cold solve per model (the IPOPT call): in memory (the baseline), compiled, on nlpsol's
-   own derivatives, and the cold option set with mu_init 1e-3 (measured, not adopted);
+   own derivatives, the cold option set with mu_init 1e-3 (measured, not adopted), and
+   fatrop on the same NLP in stage order (scripts/baseline_fatrop.py; measured, not shipped);
 3. warm re-solve of a sweep step (400 -> 405 kg, warm from the 400 kg optimum);
 4. ``python -m uturn_ocp solve`` end to end (both models, wall time of the process), in
    memory and with ``UTURN_OCP_COMPILED=1``, each with the default (the models side by side
@@ -49,6 +50,7 @@ from uturn_ocp.cli import usable_cores  # noqa: E402
 from uturn_ocp.solve import compiled, nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
 from _baselines import radius, solve_symbolic, symbolic  # noqa: E402
+from baseline_fatrop import fatrop_solver, stagewise  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 TARGETS = {"build": 0.1, "cold": 0.060, "warm": 0.020, "end_to_end": 0.8, "exponent": 1.0,
@@ -145,6 +147,24 @@ def symbolic_solve_case(problem, model):
     return run
 
 
+def fatrop_solve_case(problem, model):
+    """fatrop on the tool's NLP in stage order (scripts/baseline_fatrop.py), from the same
+    start: measured beside IPOPT, not shipped (docs/performance.md)."""
+    tr = nlp.transcription(problem, model)
+    layout = stagewise(tr, problem)
+    solver = fatrop_solver(layout, problem)
+
+    def run():
+        began = time.perf_counter()
+        sol = solver(x0=layout.x0, p=layout.P, **layout.bounds)
+        seconds = time.perf_counter() - began
+        w = layout.tool_point(sol["x"])
+        sample = tr.sample(w, layout.P)
+        return Baseline(seconds, int(solver.stats()["iter_count"]), tr.horizon(layout.P, w),
+                        radius(sample["y"]))
+    return run
+
+
 def in_process(problem, repeats: int, with_compiled: bool) -> None:
     modes = {"in memory": False} | ({"compiled": True} if with_compiled else {})
     print("\n1. build per model at the default mesh (N = "
@@ -166,11 +186,13 @@ def in_process(problem, repeats: int, with_compiled: bool) -> None:
     candidate = uo.override(problem, {"solver.ipopt": {"mu_init": 1e-3}})
     print(f"\n2. cold solve per model (IPOPT call); median of {repeats}; baseline: in memory; "
           "'symbolic' is the same NLP on nlpsol's own derivatives; 'mu_init 1e-3' is the "
-          "option tried and not adopted (docs/performance.md)")
+          "option tried and not adopted; 'fatrop' the same NLP in stage order, solved by "
+          "fatrop (measured, not shipped: docs/performance.md)")
     for model in uo.MODELS:
         cases = {f"{k}": solve_case(problem, model, on) for k, on in modes.items()}
         cases["symbolic"] = symbolic_solve_case(problem, model)
         cases["mu_init 1e-3"] = solve_case(candidate, model, False)
+        cases["fatrop"] = fatrop_solve_case(problem, model)
         runs = interleave(cases, repeats)
         base = med(s.solve_time for s in runs["in memory"])
         ref = runs["in memory"][0]
