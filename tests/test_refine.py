@@ -1,6 +1,7 @@
 """Non-uniform meshes and adaptive refinement: the mesh is an NLP parameter, the error
 estimate measures the dynamics between the collocation points, refinement drives it down."""
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -9,9 +10,12 @@ import uturn_ocp as uo
 from uturn_ocp.analysis import result_of
 from uturn_ocp.config import ProblemError
 from uturn_ocp.solve import nlp, refinement, strategies
-from uturn_ocp.transcription import Polynomial, defects, error_estimate
+from uturn_ocp.analysis import verify
+from uturn_ocp.transcription import Polynomial, defects, error_estimate, limit_excess
+from uturn_ocp.transcription.error import LIMIT_TOL
 from test_cli import run
 
+ROOT = Path(__file__).resolve().parents[1]
 NVF = uo.override(uo.load_problem(), {"transcription.degree": 3,
                                       "transcription.grading": 0.0})
 """Refinement is measured from a uniform degree-3 mesh (the bundled default is graded)."""
@@ -115,6 +119,37 @@ def test_split_cuts_only_intervals_above_tolerance():
     assert f.size == 1 + 4 + 1 + 2
 
 
+def test_split_cuts_intervals_over_a_limit_between_the_points():
+    """An excess over a path limit falls with h^2: 5x the tolerance needs 3 pieces, 20x
+    needs 5 (capped at 4); below the tolerance an interval is kept unless its defect is not."""
+    excess = np.array([5e-3, 0.0, 2e-2, 5e-4])
+    errors = np.array([1e-6, 1e-6, 1e-6, 1e-2])
+    f = refinement.split(np.full(4, 0.25), errors, 1e-5, 3, excess=excess, limit_tol=1e-3)
+    assert f.sum() == pytest.approx(1.0)
+    assert f.size == 3 + 1 + 4 + 4
+    assert refinement.split(np.full(4, 0.25), np.full(4, 1e-6), 1e-5, 3,
+                            excess=np.full(4, 9e-4)).size == 4
+
+
+def test_limit_excess_sees_between_the_points_what_the_reintegration_sees():
+    """The default free-speed hairpin, four-wheel model: at the collocation points the
+    friction ellipse is kept (to the NLP's tolerance), between them the polynomial's states,
+    with the algebraics the dynamics give, exceed it in the interval where the independent
+    re-integration (IDAS) finds its largest excess, and by a similar amount."""
+    problem = uo.load_problem(ROOT / "problems" / "nvf_hairpin.yaml")
+    r = nlp.solve(problem, "four_wheel_free")
+    tr = r.transcription
+    at_points = limit_excess(tr, r.w, r.P, tr.colloc.tau[1:])
+    between = limit_excess(tr, r.w, r.P)
+    assert at_points.max() < 1e-6
+    assert between.max() > 10 * LIMIT_TOL
+    v = verify.verify(result_of(r), problem)
+    k = int(np.argmax(between))
+    s_mesh = np.asarray(result_of(r).mesh["s"])
+    assert s_mesh[k] <= v.violations_at["ellipse"] <= s_mesh[k + 1]
+    assert 0.5 < between[k] / v.violation("ellipse") < 2.0
+
+
 @pytest.mark.slow
 def test_refine_from_yaml_and_command_line(tmp_path):
     problem = uo.override(NVF, {"transcription.refine": True, "transcription.intervals": 20,
@@ -128,9 +163,11 @@ def test_refine_from_yaml_and_command_line(tmp_path):
     # mesh met the YAML tolerance
     steps = info["steps"]
     assert 1 <= len(steps) <= 3 and all(s["success"] for s in steps)
-    assert info["converged"] == (steps[-1]["max_error"] <= 1e-2)
+    def met(step):
+        return step["max_error"] <= 1e-2 and step["max_limit_excess"] <= info["limit_tolerance"]
+    assert info["converged"] == met(steps[-1])
     assert info["converged"] or len(steps) == 3  # not met: the whole budget was spent
-    assert all(s["max_error"] > 1e-2 for s in steps[:-1])  # it stopped at the first that met it
+    assert not any(met(s) for s in steps[:-1])  # it stopped at the first that met it
     assert results["bicycle"].intervals == steps[-1]["intervals"]
     proc = run("solve", "--model", "bicycle", "-N", "20", "--refine", "--set",
                "transcription.refine_tol=0.01", "--json")

@@ -156,9 +156,8 @@ def test_a_limit_excess_is_located_by_time_and_entry():
     sim = verify.Simulation(t, columns, h, np.full_like(h, 0.1), np.array([-1, 0, 0]), True, "")
     values = {"m": 300.0, "delta_max": 0.45, "delta_rate_max": 1.0}
     out = verify.limit_excess(model, sim, values)
-    value, scale, where = out["slip"]
-    assert value == pytest.approx(0.2 * 0.1) and scale == pytest.approx(0.1)
-    assert where == "at t = 0.500 s, rear axle"
-    assert out["wheel_load"][0] == pytest.approx(7.0)
-    assert out["wheel_load"][2] == "at t = 1.000 s, fr tyre"
-    assert out["steer"][2] == "at t = 0.000 s"     # one entry: no part named
+    assert out["slip"][:3] == pytest.approx((0.2 * 0.1, 0.1, 0.5))
+    assert out["slip"][3] == "rear axle"
+    assert out["wheel_load"][:3] == pytest.approx((7.0, 300.0 * 9.81, 1.0), rel=1e-3)
+    assert out["wheel_load"][3] == "fr tyre"
+    assert out["steer"][2:] == (0.0, "")            # one entry: no part named

@@ -31,6 +31,7 @@ from ..models import G, WHEELS
 from ..models.base import WHEEL_LOAD, VehicleModel
 from ..models.road import geometry
 from ..solve import nlp
+from ..transcription.error import LIMIT_TOL
 from .results import Result
 
 ABSTOL = 1e-10
@@ -44,9 +45,9 @@ POSITION_TOL = 0.01
 """Default largest allowed position deviation [m] (1 cm over the whole manoeuvre)."""
 HEADING_TOL = 1e-3
 """Default largest allowed yaw (psi) and final course-angle deviation [rad] (0.057 deg)."""
-CONSTRAINT_TOL = 1e-3
+CONSTRAINT_TOL = LIMIT_TOL
 """Default allowed violation of a limit between the nodes, relative to the limit (slip, steer,
-steer rate) or to m g (wheel load) [-]."""
+steer rate) or to m g (wheel load) [-]: the refinement's limit tolerance."""
 SUBSTEPS = 8
 """Default fine-grid points per collocation interval at which the limits are checked."""
 
@@ -198,6 +199,8 @@ class Verification:
     final_course_angle_error: float = math.nan       # chi(T) re-integrated - heading_change [rad]
     max_time_deviation: float = math.nan             # |t| gap where time is a state [s]
     violations: dict = field(default_factory=dict)
+    violations_at: dict = field(default_factory=dict)
+    """Where each limit's worst excess is: t [s], or s [m] on a road."""
     position_tol: float = POSITION_TOL               # [m]
     heading_tol: float = HEADING_TOL                 # [rad]
     constraint_tol: float = CONSTRAINT_TOL           # relative [-]
@@ -216,29 +219,26 @@ class Verification:
         """Plain values, each violation as ``<name>_violation``, and ``passed``."""
         out = asdict(self)
         out.update({f"{k}_violation": v for k, v in out.pop("violations").items()})
+        out.update({f"{k}_violation_at": v for k, v in out.pop("violations_at").items()})
         out["passed"] = self.passed
         return out
 
 
-def limit_excess(model: VehicleModel, sim: Simulation, values: dict,
-                 variable: str = "t") -> dict:
-    """{limit name: (worst excess in the limit's unit, its scale, where)} on the simulated
+def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
+    """{limit name: (worst excess in the limit's unit, its scale, at, part)} on the simulated
     grid: each path limit of the model, every tyre's load (a physical requirement whether or
     not the model constrains it) and each limited state, control and algebraic. ``values``:
-    the NLP parameters by name (the limits); ``where``: the worst sample's independent
-    variable (``variable``, t or s) and, for a limit of several entries, which one
-    (``PathLimit.parts``)."""
+    the NLP parameters by name (the limits); ``at``: the worst sample's independent variable
+    (t, or s on a road); ``part``: for a limit of several entries, which one
+    (``PathLimit.parts``), else ''."""
     out = {}
 
     def worst(name, excess, scale, parts=()):
         """``excess`` (n,) or (n, k), the k entries named ``parts``."""
         excess = np.asarray(excess, float).reshape(sim.t.size, -1)
         i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
-        unit = "m" if variable == "s" else "s"
-        where = f"at {variable} = {sim.t[i]:.3f} {unit}"
-        if len(parts) == excess.shape[1] > 1:
-            where += f", {parts[j]}"
-        out[name] = (float(excess[i, j]), float(np.max(scale)), where)
+        part = parts[j] if len(parts) == excess.shape[1] > 1 else ""
+        out[name] = (float(excess[i, j]), float(np.max(scale)), float(sim.t[i]), part)
 
     for lim in model.path_limits:
         if lim.name == "wheel_load":
@@ -334,7 +334,8 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
         chi_error = float(sim.course_angle[-1] - result.heading_change)
     worst = int(np.argmax(position))
 
-    excess = limit_excess(model, sim, values, variable)
+    excess = limit_excess(model, sim, values)
+    unit = tr.ocp.horizon.unit
     failures = []
     if position[worst] > position_tol:
         where = f"s = {t_nodes[worst]:.3f} m" if variable == "s" else f"t = {t_nodes[worst]:.3f} s"
@@ -344,17 +345,19 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
         failures.append(f"heading deviation {heading:.3g} rad > {heading_tol:.3g} rad")
     if abs(chi_error) > heading_tol:
         failures.append(f"final course-angle error {chi_error:.3g} rad > {heading_tol:.3g} rad")
-    for name, (value, scale, where) in excess.items():
+    for name, (value, scale, at, part) in excess.items():
         if value > constraint_tol * scale:
             failures.append(f"{name.replace('_', ' ')} violation {value:.3g} > "
-                            f"{constraint_tol:g} x limit {where}")
+                            f"{constraint_tol:g} x limit at {variable} = {at:.3f} {unit}"
+                            + (f", {part}" if part else ""))
     status = "failed" if failures else "passed"
     reason = "; ".join(failures) + _fold_hint(model) if failures else (
         f"re-integration within {position_tol * 100:.3g} cm and {heading_tol:.3g} rad; "
         "limits kept between the nodes")
     return Verification(result.model, status, reason, float(position[worst]),
                         float(t_nodes[worst]), heading, chi_error, time_gap,
-                        {k: max(v, 0.0) for k, (v, _, _) in excess.items()}, **tols,
+                        {k: max(v, 0.0) for k, (v, *_) in excess.items()},
+                        {k: at for k, (_, _, at, _) in excess.items()}, **tols,
                         grid_points=int(sim.t.size))
 
 

@@ -306,7 +306,8 @@ class Transcription(_Frozen):
     refine: bool = Field(
         default=False,
         description="adaptive mesh refinement (solve.refinement): split the intervals whose "
-        "collocation defect exceeds refine_tol and re-solve",
+        "collocation defect exceeds refine_tol, or whose path limits are exceeded between the "
+        "collocation points by more than 1e-3 of the limit, and re-solve",
     )
     refine_tol: Annotated[float, Field(gt=0, lt=1)] = Field(
         default=1e-5,

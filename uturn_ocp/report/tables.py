@@ -131,10 +131,11 @@ def extras_table(results: dict) -> str:
         if r.refinement is not None:
             f = r.refinement
             steps = " -> ".join(f"{st['intervals']}" for st in f["steps"])
-            error = f["steps"][-1]["max_error"]
+            last = f["steps"][-1]
             lines.append(f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
-                         f" (tol {f['tolerance']:.1e}): intervals {steps}, max defect "
-                         f"{error:.2e}")
+                         f" (tol {f['tolerance']:.1e}, limits {f['limit_tolerance']:.0e}): "
+                         f"intervals {steps}, max defect {last['max_error']:.2e}, largest "
+                         f"limit excess between the points {last['max_limit_excess']:.2e}")
     return "".join(f"{line}\n" for line in ([""] + lines if lines else []))
 
 

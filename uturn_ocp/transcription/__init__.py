@@ -2,8 +2,8 @@
 solution polynomial and its error estimate."""
 from .collocation import Collocation, coefficients, lagrange
 from .direct_collocation import DirectCollocation, Structure, Transcription
-from .error import defects, error_estimate, test_points
+from .error import defects, error_estimate, limit_excess, test_points
 from .mesh import Polynomial, graded
 
 __all__ = ["Collocation", "coefficients", "lagrange", "DirectCollocation", "Structure",
-           "Transcription", "defects", "error_estimate", "test_points", "Polynomial", "graded"]
+           "Transcription", "defects", "error_estimate", "limit_excess", "test_points", "Polynomial", "graded"]

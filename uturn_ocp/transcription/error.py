@@ -1,8 +1,11 @@
-"""The error estimate of a collocated solution: its defect between the collocation points.
+"""The error estimates of a collocated solution between the collocation points.
 
 Between the collocation points the interval polynomial need not satisfy the dynamics: its
 residual there, in units of the state scales (the units of the collocation constraints), is
-the per-interval error estimate that drives mesh refinement (``solve.refinement``).
+the per-interval error estimate that drives mesh refinement (``solve.refinement``). Nor need
+it keep the path limits, imposed at the collocation points only: :func:`limit_excess` is the
+largest excess of each interval, with the algebraics solved from the polynomial's states (the
+ones the dynamics give, not the interpolated ones), the second criterion of the refinement.
 """
 from __future__ import annotations
 
@@ -27,24 +30,54 @@ def defects(tr, w: np.ndarray, P: np.ndarray, tau: np.ndarray | None = None) -> 
     same scaled units as the collocation constraints, at points where they are not imposed;
     z there closes the algebraic loop (Newton from the interpolated value).
     """
-    model = tr.model
     poly = Polynomial.of(tr, w, P)
-    N, nx = poly.intervals, model.x.size
+    N, nx = poly.intervals, tr.model.x.size
     tau = test_points(poly.tau) if tau is None else np.atleast_1d(np.asarray(tau, float))
-    L, dL = lagrange(poly.tau, tau), lagrange(poly.tau, tau, derivative=True)
-    X = np.einsum("ij,kjn->kin", L, poly.nodes)            # (N, m, nx)
-    dX = np.einsum("ij,kjn->kin", dL, poly.nodes)
-    z0 = np.einsum("ij,kjn->kin", lagrange(poly.tau[1:], tau), poly.z_nodes)
-    m = tau.size
-    p = tr.model_parameters(P)
-    Xf = X.reshape(N * m, nx)
-    U = np.repeat(poly.u, m, axis=0)
-    xup = np.vstack([Xf.T, U.T, np.tile(p[:, None], (1, N * m))])
-    z = np.asarray(model.algebraic_solver.map(N * m)(z0.reshape(N * m, -1).T, xup)).T
-    xdot = model.evaluate(Xf, U, z, p)["xdot"]
+    dX = np.einsum("ij,kjn->kin", lagrange(poly.tau, tau, derivative=True), poly.nodes)
+    out = _between(tr, poly, P, tau)
     h = np.diff(poly.t_mesh)
     scale = tr.scale_values(P)[0]
-    return (dX - h[:, None, None] * xdot.reshape(N, m, nx)) / scale
+    return (dX - h[:, None, None] * out["xdot"].reshape(N, tau.size, nx)) / scale
+
+
+LIMIT_TOL = 1e-3
+"""Allowed excess over a path limit between the collocation points, in units of the limit
+(its scale) [-]: the refinement's second criterion, and the re-integration check's
+(``analysis.verify.CONSTRAINT_TOL``)."""
+LIMIT_POINTS = np.linspace(0.0, 1.0, 11)[1:-1]
+"""Local times at which :func:`limit_excess` looks (the collocation points themselves keep the
+limits)."""
+
+
+def limit_excess(tr, w: np.ndarray, P: np.ndarray, tau: np.ndarray = LIMIT_POINTS) -> np.ndarray:
+    """Largest excess of each interval over the model's path limits at local times ``tau``,
+    (N,) [-], in units of each limit (``h`` is in units of its scale): max(h - upper,
+    lower - h), 0 where every limit is kept; the algebraics closed from the polynomial's
+    states (Newton from the interpolated value), as the dynamics give them."""
+    model = tr.model
+    lower, upper = (np.asarray(b, float) for b in model.h_bounds)
+    if lower.size == 0:
+        return np.zeros(tr.intervals)
+    poly = Polynomial.of(tr, w, P)
+    tau = np.atleast_1d(np.asarray(tau, float))
+    h = np.asarray(_between(tr, poly, P, tau)["h"]).reshape(poly.intervals, tau.size, -1)
+    excess = np.maximum(h - upper, lower - h)
+    return np.maximum(excess.max(axis=(1, 2)), 0.0)
+
+
+def _between(tr, poly: Polynomial, P: np.ndarray, tau: np.ndarray) -> dict:
+    """The model's outputs (``VehicleModel.evaluate``) at local times ``tau`` of every interval
+    (rows interval after interval), from the polynomial's states and the interval's control,
+    the algebraics closed by Newton from the interpolated value."""
+    model = tr.model
+    N, nx, m = poly.intervals, model.x.size, tau.size
+    X = np.einsum("ij,kjn->kin", lagrange(poly.tau, tau), poly.nodes).reshape(N * m, nx)
+    z0 = np.einsum("ij,kjn->kin", lagrange(poly.tau[1:], tau), poly.z_nodes)
+    p = tr.model_parameters(P)
+    U = np.repeat(poly.u, m, axis=0)
+    xup = np.vstack([X.T, U.T, np.tile(p[:, None], (1, N * m))])
+    z = np.asarray(model.algebraic_solver.map(N * m)(z0.reshape(N * m, -1).T, xup)).T
+    return model.evaluate(X, U, z, p)
 
 
 def error_estimate(tr, w: np.ndarray, P: np.ndarray) -> np.ndarray:
