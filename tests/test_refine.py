@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from uturn_ocp.analysis import result_of
+from uturn_ocp.analysis import result_of, verify
 from uturn_ocp.config import ProblemError
 from uturn_ocp.solve import nlp, refinement, strategies
-from uturn_ocp.analysis import verify
 from uturn_ocp.transcription import Polynomial, defects, error_estimate, limit_excess
 from uturn_ocp.transcription.error import LIMIT_TOL
 from test_cli import run
@@ -163,6 +162,7 @@ def test_refine_from_yaml_and_command_line(tmp_path):
     # mesh met the YAML tolerance
     steps = info["steps"]
     assert 1 <= len(steps) <= 3 and all(s["success"] for s in steps)
+
     def met(step):
         return step["max_error"] <= 1e-2 and step["max_limit_excess"] <= info["limit_tolerance"]
     assert info["converged"] == met(steps[-1])

@@ -6,4 +6,5 @@ from .error import defects, error_estimate, limit_excess, test_points
 from .mesh import Polynomial, graded
 
 __all__ = ["Collocation", "coefficients", "lagrange", "DirectCollocation", "Structure",
-           "Transcription", "defects", "error_estimate", "limit_excess", "test_points", "Polynomial", "graded"]
+           "Transcription", "defects", "error_estimate", "limit_excess", "test_points",
+           "Polynomial", "graded"]
