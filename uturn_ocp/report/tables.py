@@ -135,7 +135,8 @@ def extras_table(results: dict) -> str:
             lines.append(f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
                          f" (tol {f['tolerance']:.1e}, limits {f['limit_tolerance']:.0e}): "
                          f"intervals {steps}, max defect {last['max_error']:.2e}, largest "
-                         f"limit excess between the points {last['max_limit_excess']:.2e}")
+                         f"limit excess between the points {last['max_limit_excess']:.2e}; "
+                         f"{f['total_solve_time']:.1f} s of solving over the steps")
     return "".join(f"{line}\n" for line in ([""] + lines if lines else []))
 
 
