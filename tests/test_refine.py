@@ -142,9 +142,10 @@ def test_limit_excess_sees_between_the_points_what_the_reintegration_sees():
     between = limit_excess(tr, r.w, r.P)
     assert at_points.max() < 1e-6
     assert between.max() > 10 * LIMIT_TOL
-    v = verify.verify(result_of(r), problem)
+    result = result_of(r)
+    v = verify.verify(result, problem)
     k = int(np.argmax(between))
-    s_mesh = np.asarray(result_of(r).mesh["s"])
+    s_mesh = np.asarray(result.mesh["s"])
     assert s_mesh[k] <= v.violations_at["ellipse"] <= s_mesh[k + 1]
     assert 0.5 < between[k] / v.violation("ellipse") < 2.0
 

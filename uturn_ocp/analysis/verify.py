@@ -335,20 +335,23 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
     worst = int(np.argmax(position))
 
     excess = limit_excess(model, sim, values)
-    unit = tr.ocp.horizon.unit
+
+    def at(value: float) -> str:
+        """Where along the manoeuvre: t [s], or s [m] on a road."""
+        return f"{variable} = {value:.3f} {tr.ocp.horizon.unit}"
+
     failures = []
     if position[worst] > position_tol:
-        where = f"s = {t_nodes[worst]:.3f} m" if variable == "s" else f"t = {t_nodes[worst]:.3f} s"
-        failures.append(f"position deviation {position[worst] * 100:.3g} cm at {where} > "
-                        f"{position_tol * 100:.3g} cm")
+        failures.append(f"position deviation {position[worst] * 100:.3g} cm at "
+                        f"{at(t_nodes[worst])} > {position_tol * 100:.3g} cm")
     if heading > heading_tol:
         failures.append(f"heading deviation {heading:.3g} rad > {heading_tol:.3g} rad")
     if abs(chi_error) > heading_tol:
         failures.append(f"final course-angle error {chi_error:.3g} rad > {heading_tol:.3g} rad")
-    for name, (value, scale, at, part) in excess.items():
+    for name, (value, scale, where, part) in excess.items():
         if value > constraint_tol * scale:
             failures.append(f"{name.replace('_', ' ')} violation {value:.3g} > "
-                            f"{constraint_tol:g} x limit at {variable} = {at:.3f} {unit}"
+                            f"{constraint_tol:g} x limit at {at(where)}"
                             + (f", {part}" if part else ""))
     status = "failed" if failures else "passed"
     reason = "; ".join(failures) + _fold_hint(model) if failures else (
@@ -357,7 +360,7 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
     return Verification(result.model, status, reason, float(position[worst]),
                         float(t_nodes[worst]), heading, chi_error, time_gap,
                         {k: max(v, 0.0) for k, (v, *_) in excess.items()},
-                        {k: at for k, (_, _, at, _) in excess.items()}, **tols,
+                        {k: where for k, (_, _, where, _) in excess.items()}, **tols,
                         grid_points=int(sim.t.size))
 
 

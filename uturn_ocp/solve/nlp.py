@@ -121,7 +121,7 @@ def _build(structure: Structure, options: tuple, use_compiled: bool = False) -> 
     start = time.perf_counter()
     if use_compiled:  # the compiled cache (solve.compiled): load, or compile once on a miss
         path = compiled.library_path(structure, tr)
-        solver = compiled.load(path, f"uturn_{structure.model}", dict(options))
+        solver = compiled.load(path, solver_name(structure), dict(options))
         if solver is not None:
             return Built(tr, solver, build_time + time.perf_counter() - start, str(path))
         solver = ipopt_solver(structure, options)
@@ -132,11 +132,16 @@ def _build(structure: Structure, options: tuple, use_compiled: bool = False) -> 
     return Built(tr, ipopt_solver(structure, options), build_time + time.perf_counter() - start)
 
 
+def solver_name(structure: Structure) -> str:
+    """The solver Function's name: nlpsol's, and the one a compiled library exports."""
+    return f"uturn_{structure.model}"
+
+
 def ipopt_solver(structure: Structure, options) -> ca.Function:
     """The in-memory IPOPT solver of ``structure`` with the nlpsol ``options`` (a mapping or
     its items): every option set of a structure takes the same derivative Functions."""
     nlp, derivative_options = _derivatives(structure)
-    return ca.nlpsol(f"uturn_{structure.model}", "ipopt", nlp,
+    return ca.nlpsol(solver_name(structure), "ipopt", nlp,
                      {**dict(options), **derivative_options})
 
 
