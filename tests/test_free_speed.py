@@ -144,17 +144,45 @@ def test_loads_carry_the_weight_the_downforce_and_the_transfers():
     problem = uo.load_problem(HAIRPIN, AERO)
     model = registry.build("four_wheel_free", TyreModel.of(problem.tyre))
     q = model.p.unpack(model.param_values(problem))
-    ax, ay, V = -8.0, 12.0, 20.0
+    ax, ay, V, beta = -8.0, 12.0, 20.0, 0.05
     lift = 0.5 * q["rho"] * q["ClA"] * V * V
+    drag_x = 0.5 * q["rho"] * q["CdA"] * V * V * math.cos(beta)
     for lateral in (False, True):
-        Fz = np.asarray(free_speed_loads(ax, ay, V, q, lateral)).ravel()
+        Fz = np.asarray(free_speed_loads(ax, ay, V, beta, q, lateral)).ravel()
         assert Fz.sum() == pytest.approx(q["m"] * G + lift)
         # pitch: rear minus front axle load, against the static split and aero balance
         shift = (Fz[2] + Fz[3]) - (1 - q["wf"]) * q["m"] * G - (1 - q["aero_front"]) * lift
-        assert shift == pytest.approx(q["m"] * ax * q["h"] / q["L"])
-    Fz = np.asarray(free_speed_loads(ax, ay, V, q, True)).ravel()
+        assert shift == pytest.approx((q["m"] * ax * q["h"] + drag_x * q["h_cp"]) / q["L"])
+    Fz = np.asarray(free_speed_loads(ax, ay, V, beta, q, True)).ravel()
     roll = (Fz[1] - Fz[0]) * q["tf"] / 2 + (Fz[3] - Fz[2]) * q["tr"] / 2
     assert roll == pytest.approx(q["m"] * ay * q["h"])
+
+
+@pytest.mark.parametrize("cp_height", [None, 0.5])
+def test_drag_at_constant_speed_moves_load_to_the_rear_by_its_pitch_moment(cp_height):
+    """A straight run at constant speed with drag on a 50/50 car without downforce: the drive
+    force holds the drag, a_x = 0, and each axle carries m g / 2 -+ F_D h_cp / L (moments
+    about the front contact: the ground forces at h = 0, the drag at h_cp); h_cp defaults to
+    the CG height."""
+    overrides = {**AERO, "vehicle.aero.lift_area": 0.0, "vehicle.weight_front": 0.5,
+                 "vehicle.rolling_resistance": 0.0, "vehicle.aero.cp_height": cp_height}
+    problem = uo.load_problem(ACCEL, overrides)
+    h_cp = problem.vehicle.cg_height if cp_height is None else cp_height
+    for name in FREE:
+        model = registry.build(name, TyreModel.of(problem.tyre))
+        p = model.param_values(problem)
+        q = model.p.unpack(p)
+        V = 25.0
+        F_D = 0.5 * q["rho"] * q["CdA"] * V * V
+        x = model.x.pack({"s": 10.0, "V": V, "F_drive": F_D}, default=0.0)
+        u = np.zeros(model.u.size)
+        z = model.solve_algebraic(np.zeros(2), x, u, p)
+        assert abs(z[0]) < 1e-9 and abs(z[1]) < 1e-9  # a_x = a_y = 0
+        y = model.y.unpack(model.f(x=x, u=u, z=z, p=p)["y"])
+        mg2, moment = q["m"] * G / 2, F_D * h_cp / q["L"]
+        assert y["Fz_fl"] + y["Fz_fr"] == pytest.approx(mg2 - moment, rel=1e-12)
+        assert y["Fz_rl"] + y["Fz_rr"] == pytest.approx(mg2 + moment, rel=1e-12)
+        assert moment > 0.02 * mg2  # the term is not negligible at this speed
 
 
 def test_straight_running_follows_newton_in_distance():

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
+from uturn_ocp.models import TyreModel, build
 
 ROOT = Path(__file__).resolve().parents[1]
 SCRIPT = ROOT / "scripts" / "reproduce_paper.py"
@@ -66,16 +67,21 @@ def test_grip_loss_is_the_quadratic_closed_form():
 
 
 def test_same_input_near_the_limit_the_bicycle_turns_tighter():
-    """Steer held at 0.21 rad: the bicycle settles at 1.43 g inside its slip limit; the
-    four-wheel car, which has less axle grip, overruns the rear slip limit and slides, so its
-    course angle falls behind."""
+    """Steer held at 0.21 rad: both cars settle inside their slip limits, the bicycle at
+    1.43 g; the four-wheel car, with less axle grip and the steered front track's moment
+    turning it out of the turn, settles at a lower a_y with the front working harder than the
+    bicycle's (it understeers), so its course angle falls behind."""
     sims = paper.fixed_input(NVF, 0.21)
     bike, four = sims["bicycle"], sims["four_wheel"]
     assert bike.success and four.success
     slip = paper.slip_limit(NVF)
     assert slip == NVF.tyre.law.alpha_peak
     assert np.abs(paper.slip_angles(bike)).max() < slip
-    assert np.abs(four["alpha_r"]).max() > slip
+    assert np.abs(paper.slip_angles(four)).max() < slip
+    assert four["ay"][-1] < 0.95 * bike["ay"][-1]
+    assert np.abs(four["alpha_f"][-1]) > np.abs(bike["alpha_f"][-1])
+    assert np.abs(four["alpha_f"][-1]) - np.abs(four["alpha_r"][-1]) > \
+        np.abs(bike["alpha_f"][-1]) - np.abs(bike["alpha_r"][-1])
     assert bike.course_angle[-1] > four.course_angle[-1] + 0.1
 
 
@@ -89,10 +95,33 @@ def test_same_small_input_the_models_agree():
 
 def test_dugoff_linear_range_is_blind_to_load_transfer():
     """Dugoff's linear range has C_alpha proportional to F_z, so an axle's force does not
-    depend on how its load is shared: both models give the same path to integrator accuracy."""
+    depend on how its load is shared: along the four-wheel run, the bicycle at the same state
+    gives the same axle forces and a_y, and the yaw accelerations differ only by the steered
+    front track's moment (t_f/2) sin delta (F_y,fl - F_y,fr) / I_z; the paths stay within
+    2 cm over the 2 s."""
     dugoff = uo.load_problem(ROOT / "problems" / "nvf_dugoff_table.yaml")
     sims = paper.fixed_input(dugoff, 0.05, duration=2.0)
     b, f = sims["bicycle"], sims["four_wheel"]
     assert np.abs(f["Fz_fr"] - f["Fz_fl"]).max() > 100  # the load does move ...
-    for state in ("x", "y", "psi", "beta", "r", "delta"):  # ... and the path does not
-        assert np.abs(b[state] - f[state]).max() < 1e-7, state
+    tyre = TyreModel.of(dugoff.tyre)
+    states = np.column_stack([f[s] for s in ("x", "y", "psi", "beta", "r", "delta")])
+    out = {}
+    for m in ("bicycle", "four_wheel"):
+        model = build(m, tyre)
+        res = model.evaluate(states, np.zeros((states.shape[0], 1)), f["ay"][:, None],
+                             model.param_values(dugoff))
+        out[m] = (res["xdot"], dict(zip(model.y.names, res["y"].T)))
+    (xb, yb), (xf, yf) = out["bicycle"], out["four_wheel"]
+    for axle in (("fl", "fr"), ("rl", "rr")):  # ... and the axle forces do not see it
+        np.testing.assert_allclose(yf[f"Fy_{axle[0]}"] + yf[f"Fy_{axle[1]}"],
+                                   yb[f"Fy_{axle[0]}"] + yb[f"Fy_{axle[1]}"],
+                                   rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(xf[:, :4], xb[:, :4], rtol=1e-10, atol=1e-12)
+    track = dugoff.vehicle.track_front / 2 * np.sin(f["delta"]) * (yf["Fy_fl"] - yf["Fy_fr"])
+    np.testing.assert_allclose(xf[:, 4] - xb[:, 4], track / dugoff.vehicle.yaw_inertia,
+                               rtol=1e-9, atol=1e-12)
+    assert np.abs(track).max() > 1.0  # [N m]
+    for state in ("x", "y"):
+        assert np.abs(b[state] - f[state]).max() < 2e-2, state
+
+

@@ -57,7 +57,9 @@ def test_the_bicycle_does_not_see_cg_height_tracks_or_split(nvf_sensitivities):
         for out in ("final_time", "effective_radius", "width"):
             assert abs(bicycle.entries[key].derivatives[out]) <= 1e-9, (key, out)
     assert four.entries["vehicle.cg_height"].derivatives["effective_radius"] > 1.0
-    assert four.entries["vehicle.track_rear"].derivatives["effective_radius"] < -0.1
+    # the NVF four-wheel car is front-limited (the steered track's moment loads the front):
+    # a wider front track moves less load and turns tighter
+    assert four.entries["vehicle.track_front"].derivatives["effective_radius"] < -0.1
 
 
 @pytest.mark.parametrize("model", ["bicycle", "four_wheel"])
@@ -75,14 +77,17 @@ def test_scaling_mass_inertia_and_nominal_load_together_changes_nothing(nvf_sens
 
 def test_without_cg_height_the_four_wheel_model_does_not_see_tracks_or_split(nvf):
     """At h = 0 there is no load transfer, so the tracks and the split do not matter (to
-    1e-9); nor, to first order, does h itself: an axle's grip loss D(F+dF) + D(F-dF) - 2 D(F)
-    is quadratic in the transfer dF ~ h (a one-sided derivative at the bound h >= 0)."""
+    1e-9). The height itself does, to first order, through one term only: the axles' grip
+    loss D(F+dF) + D(F-dF) - 2 D(F) is quadratic in the transfer dF ~ h, but the steered front
+    track's yaw moment (t_f/2) sin delta (F_y,fl - F_y,fr) is linear in it. In a left turn it
+    turns the car right, which relieves the rear-limited car's rear axle
+    (F_yr L = m a_y a + M_track): a little height makes the turn quicker and tighter."""
     _, s = derivatives_of(uo.override(nvf, {"vehicle.cg_height": 0.0}), "four_wheel")
-    for key in LOAD_TRANSFER_KEYS:
+    for key in LOAD_TRANSFER_KEYS[1:]:
         for out in ("final_time", "effective_radius"):
             assert abs(s.entries[key].derivatives[out]) <= 1e-9, (key, out)
-    _, raised = derivatives_of(uo.override(nvf, {"vehicle.cg_height": 0.05}), "four_wheel")
-    assert raised.entries["vehicle.cg_height"].derivatives["effective_radius"] > 1e-3
+    height = s.entries["vehicle.cg_height"].derivatives
+    assert height["final_time"] < -1e-2 and height["effective_radius"] < -1e-2
 
 
 @pytest.mark.slow

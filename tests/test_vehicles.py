@@ -77,6 +77,39 @@ def test_chassis_equations_and_algebraic_loop():
     assert evaluate("bicycle", x, ay)["alg"][0] == pytest.approx(0, abs=1e-12)
 
 
+def test_steered_front_track_adds_its_yaw_moment_to_the_four_wheel_model():
+    """r' = (a F_yf cos delta - b F_yr + (t_f/2) sin delta (F_y,fl - F_y,fr)) / I_z: in a left
+    turn the loaded outer (right) front tyre pulls harder, its force's backward component on
+    the right of the CG turns the car right (the term < 0). The bicycle's equal tyre forces
+    cancel it."""
+    x = [0.0, 0.0, 0.0, 0.02, 1.0, 0.15]
+    ay = 1.2 * G
+    four = evaluate("four_wheel", x, ay)
+    Fy = four["Fy"]
+    a, b, t_f, delta = 0.58 * 1.53, 0.42 * 1.53, 1.20, 0.15
+    track = t_f / 2 * math.sin(delta) * (Fy[0] - Fy[1])
+    assert track < -0.01 * abs(a * (Fy[0] + Fy[1]) * math.cos(delta))  # sign and size
+    expected = (a * (Fy[0] + Fy[1]) * math.cos(delta) - b * (Fy[2] + Fy[3]) + track) / 110
+    assert four["xdot"][4] == pytest.approx(expected, rel=1e-12)
+    bike = evaluate("bicycle", x, ay)
+    assert bike["Fy"][0] == bike["Fy"][1]
+
+
+def test_steady_circle_balances_the_track_moment():
+    """At the four-wheel steady-state limit the yaw moment, the track's term included, is zero,
+    and the term is not: dropping it would leave r' of its size."""
+    from uturn_ocp.models.steady_state import numerical
+    model = build("four_wheel", TYRE)
+    ss = numerical(NVF, model)
+    assert ss.success
+    x = [0.0, 0.0, 0.0, ss.beta, ss.r, ss.delta]
+    out = evaluate("four_wheel", x, ss.ay)
+    assert abs(out["xdot"][4]) < 1e-8
+    Fy = out["Fy"]
+    track = 1.20 / 2 * math.sin(ss.delta) * (Fy[0] - Fy[1]) / 110
+    assert abs(track) > 1e-3  # [rad/s^2]
+
+
 def test_four_wheel_equals_bicycle_without_load_transfer():
     flat = uo.override(NVF, {"vehicle.cg_height": 0.0})
     rng = np.random.default_rng(1)

@@ -43,6 +43,10 @@ class Aero(_Frozen):
         default=0.5, description="share of the downforce on the front axle [-]")
     air_density: Annotated[float, Field(gt=0, le=2)] = Field(
         default=1.2, description="rho, air density [kg/m^3]")
+    cp_height: Optional[Annotated[float, Field(ge=0, le=3)]] = Field(
+        default=None, description="h_cp, height of the aerodynamic centre of pressure above "
+        "ground, where the drag acts (its pitch moment moves load to the rear) [m]; null means "
+        "the CG height")
 
 
 class Powertrain(_Frozen):
@@ -101,6 +105,11 @@ class Vehicle(_Frozen):
         default=None, description="drive (required by the free-speed manoeuvres) [-]")
     brakes: Optional[Brakes] = Field(
         default=None, description="brakes (required by the free-speed manoeuvres) [-]")
+
+    @property
+    def aero_cp_height(self) -> float:
+        """Height of the aerodynamic centre of pressure actually used [m]."""
+        return self.cg_height if self.aero.cp_height is None else self.aero.cp_height
 
     @property
     def lambda_f(self) -> float:

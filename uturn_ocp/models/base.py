@@ -164,7 +164,7 @@ def constant_speed(name: str, tyre: TyreModel,
     alpha_f, alpha_r = slip_angles(xs, q)
     Fz, Fy = wheel_forces(tyre, alpha_f, alpha_r, zs["ay"], q)
     Fyf, Fyr = Fy[0] + Fy[1], Fy[2] + Fy[3]
-    xdot = STATES.stack(chassis(xs, us, Fyf, Fyr, q))
+    xdot = STATES.stack(chassis(xs, us, Fy, q))
     alg = zs["ay"] - lateral_acceleration(xs["delta"], Fyf, Fyr, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     slip_lim = tyre.slip_limit(q)

@@ -59,27 +59,56 @@ def lateral_acceleration(delta, Fyf, Fyr, q):
     return (Fyf * ca.cos(delta) + Fyr) / q["m"]
 
 
-def chassis(x, u, Fyf, Fyr, q) -> dict:
-    """State derivatives {name: d/dt} of the constant-speed planar rigid body [SI]."""
+def tyre_force_sums(delta, Fx, Fy, q):
+    """(F_X, F_Y, M_z): the four tyres' forces summed in the body frame [N] and their yaw
+    moment about the CG [N m]; ``Fx``, ``Fy`` (4,) in each tyre's own frame, in ``WHEELS``
+    order, the front tyres steered by delta.
+
+    Each tyre sits at (a, +-t_f/2) or (-b, +-t_r/2) (x forward, y left); its body-frame force
+    is (F_x cos delta_i - F_y sin delta_i, F_x sin delta_i + F_y cos delta_i) and its moment
+    x_i F_y,i - y_i F_x,i. So M_z = a (F_xf sin delta + F_yf cos delta) - b F_yr
+    + (t_f/2) sin delta (F_y,fl - F_y,fr) + (t_f/2) cos delta (F_x,fr - F_x,fl)
+    + (t_r/2) (F_x,rr - F_x,rl): the steered front track's moment (the third term) is the
+    four-wheel model's own; it vanishes where both tyres of an axle carry the same force (the
+    bicycle).
+    """
+    a, b = cg_distances(q)
+    c, s = ca.cos(delta), ca.sin(delta)
+    position = ((a, q["tf"] / 2), (a, -q["tf"] / 2), (-b, q["tr"] / 2), (-b, -q["tr"] / 2))
+    FX = FY = Mz = 0
+    for i, (x_i, y_i) in enumerate(position):
+        steered = i < 2
+        fx = Fx[i] * c - Fy[i] * s if steered else Fx[i]
+        fy = Fx[i] * s + Fy[i] * c if steered else Fy[i]
+        FX, FY, Mz = FX + fx, FY + fy, Mz + x_i * fy - y_i * fx
+    return FX, FY, Mz
+
+
+def chassis(x, u, Fy, q) -> dict:
+    """State derivatives {name: d/dt} of the constant-speed planar rigid body [SI] under the
+    tyres' lateral forces ``Fy`` (4,) (``WHEELS`` order): a_y from the axle sums, the yaw
+    moment of :func:`tyre_force_sums` (with the steered front track's term)."""
     psi, beta, r, delta = x["psi"], x["beta"], x["r"], x["delta"]
     V = q["V"]
-    a, b = cg_distances(q)
+    _, _, Mz = tyre_force_sums(delta, [0, 0, 0, 0], Fy, q)
     course = psi + beta
     return {"x": V * ca.cos(course),
             "y": V * ca.sin(course),
             "psi": r,
-            "beta": lateral_acceleration(delta, Fyf, Fyr, q) / V - r,
-            "r": (a * Fyf * ca.cos(delta) - b * Fyr) / q["Iz"],
+            "beta": lateral_acceleration(delta, Fy[0] + Fy[1], Fy[2] + Fy[3], q) / V - r,
+            "r": Mz / q["Iz"],
             "delta": u["delta_rate"]}
 
 
 # --- free speed: longitudinal transfer, aero, resistance ---------------------------------------
 
-def longitudinal_load_transfer(ax, q):
+def longitudinal_load_transfer(ax, drag_x, q):
     """dF_z: load each rear tyre gains (each front tyre loses) at body-longitudinal
-    acceleration a_x [N]: m a_x h / L for the axle, half of it per tyre (drag acts at the CG
-    height, so its pitch moment is inside m a_x h)."""
-    return q["m"] * ax * q["h"] / (2 * q["L"])
+    acceleration a_x with the drag's body-longitudinal component ``drag_x`` acting at the
+    aerodynamic centre of pressure, height h_cp [N]: (m a_x h + F_D,x h_cp) / L for the axle,
+    half of it per tyre (pitch moments about the CG: the ground forces carry m a_x + F_D,x at
+    -h, the drag -F_D,x at h_cp - h)."""
+    return (q["m"] * ax * q["h"] + drag_x * q["h_cp"]) / (2 * q["L"])
 
 
 def downforce(V, q):
@@ -92,12 +121,13 @@ def drag(V, q):
     return 0.5 * q["rho"] * q["CdA"] * V * V
 
 
-def free_speed_loads(ax, ay, V, q, lateral: bool):
-    """(F_zfl, F_zfr, F_zrl, F_zrr) [N]: static loads, the longitudinal transfer at a_x, the
-    downforce split by its balance and (``lateral``: the four-wheel model) the lateral
-    transfer at a_y."""
+def free_speed_loads(ax, ay, V, beta, q, lateral: bool):
+    """(F_zfl, F_zfr, F_zrl, F_zrr) [N]: static loads, the longitudinal transfer at a_x (with
+    the drag's pitch moment, the drag along the velocity at sideslip beta), the downforce
+    split by its balance and (``lateral``: the four-wheel model) the lateral transfer at
+    a_y."""
     Nf, Nr = static_loads(q)
-    dx = longitudinal_load_transfer(ax, q)
+    dx = longitudinal_load_transfer(ax, drag(V, q) * ca.cos(beta), q)
     lift = downforce(V, q)
     front = Nf - dx + q["aero_front"] * lift / 2
     rear = Nr + dx + (1 - q["aero_front"]) * lift / 2

@@ -22,8 +22,8 @@ import numpy as np
 
 from .base import (CHASSIS_PARAMS, SLIP, STEER_PARAMS, TYRES, WHEEL_LOAD, PathLimit,
                    VehicleModel)
-from .blocks import (G, WHEELS, cg_distances, downforce, drag, free_speed_loads, slip_angles,
-                     wheel_shares)
+from .blocks import (G, WHEELS, downforce, drag, free_speed_loads, slip_angles,
+                     tyre_force_sums, wheel_shares)
 from .layout import Entry, Layout
 from .road import curvature, geometry
 from .tyres import TyreModel, combined_weights, longitudinal_magic_formula
@@ -81,6 +81,8 @@ VEHICLE = CHASSIS_PARAMS + STEER_PARAMS + Layout.of(
     Entry("ClA", "m^2", "downforce area", source="vehicle.aero.lift_area"),
     Entry("aero_front", "-", "front share of the downforce", source="vehicle.aero.balance_front"),
     Entry("rho", "kg/m^3", "air density", source="vehicle.aero.air_density"),
+    Entry("h_cp", "m", "height of the aerodynamic centre of pressure (null: the CG height)",
+          source="vehicle.aero.cp_height", derive=lambda p: p.vehicle.aero_cp_height),
     Entry("c_rr", "-", "rolling-resistance coefficient", source="vehicle.rolling_resistance"),
     Entry("P_max", "W", "largest drive power", source="vehicle.powertrain.max_power"),
     Entry("drive_front", "-", "front share of the drive force",
@@ -137,6 +139,15 @@ SPEED = PathLimit("speed", "m/s", 1, V_MIN, np.inf, "V >= V_MIN (dt/ds = 1/(V co
 LIMITS = (SLIP, ELLIPSE, WHEEL_LOAD, POWER, EXCLUSIVE, SPEED)
 
 
+def body_forces(delta, beta, V, Fx, Fy, q):
+    """(F_X, F_Y, M_z) on the body [N, N m]: the tyres' forces and yaw moment
+    (``blocks.tyre_force_sums``, the steered front track's moment included) and the
+    resistance (drag and rolling resistance) along the velocity, against it."""
+    FX, FY, Mz = tyre_force_sums(delta, Fx, Fy, q)
+    resist = drag(V, q) + q["c_rr"] * (q["m"] * G + downforce(V, q))
+    return FX - resist * ca.cos(beta), FY - resist * ca.sin(beta), Mz
+
+
 def spatial(xdot_time: dict, V, course, n, kappa) -> tuple[dict, object]:
     """d/ds of every state from its d/dt: divided by ds/dt = V cos(xi + beta) / (1 - n kappa);
     s' = 1, t' = dt/ds. Returns (derivatives, dt/ds)."""
@@ -184,8 +195,7 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     V, beta, r, delta, n, xi = (xs[k] for k in ("V", "beta", "r", "delta", "n", "xi"))
     ax, ay = zs["ax"], zs["ay"]
     m = q["m"]
-    a, b = cg_distances(q)
-    Fz = free_speed_loads(ax, ay, V, q, lateral)
+    Fz = free_speed_loads(ax, ay, V, beta, q, lateral)
     alpha_f, alpha_r = slip_angles(xs, {**q, "V": V})
     Fx = wheel_shares(q["drive_front"]) * xs["F_drive"] \
         - wheel_shares(q["brake_front"]) * xs["F_brake"]
@@ -193,11 +203,7 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     Fy, slip_residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx,
                                     slip_ratios, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
-    Fxf, Fxr, Fyf, Fyr = Fx[0] + Fx[1], Fx[2] + Fx[3], Fy[0] + Fy[1], Fy[2] + Fy[3]
-    resist = drag(V, q) + q["c_rr"] * (m * G + downforce(V, q))
-    FX = Fxf * ca.cos(delta) - Fyf * ca.sin(delta) + Fxr - resist * ca.cos(beta)
-    FY = Fxf * ca.sin(delta) + Fyf * ca.cos(delta) + Fyr - resist * ca.sin(beta)
-    Mz = a * (Fxf * ca.sin(delta) + Fyf * ca.cos(delta)) - b * Fyr
+    FX, FY, Mz = body_forces(delta, beta, V, Fx, Fy, q)
     kappa = curvature(xs["s"], q)
     course = xi + beta
     ds_dt = V * ca.cos(course) / (1 - n * kappa)

@@ -19,9 +19,8 @@ import casadi as ca
 import numpy as np
 
 from .base import VehicleModel
-from .blocks import (G, cg_distances, downforce, drag, free_speed_loads, slip_angles,
-                     wheel_shares)
-from .free_speed import SLIP_RATIOS, tyre_forces
+from .blocks import G, free_speed_loads, slip_angles, wheel_shares
+from .free_speed import SLIP_RATIOS, body_forces, tyre_forces
 from .layout import Entry, Layout
 
 UNKNOWNS = Layout.of(Entry("V", "m/s"), Entry("beta", "rad"), Entry("delta", "rad"),
@@ -56,7 +55,7 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
     ``v``."""
     V, beta, delta = v["V"], v["beta"], v["delta"]
     lateral = model.traits.get("lateral", False)
-    Fz = free_speed_loads(v["ax"], v["ay"], V, q, lateral)
+    Fz = free_speed_loads(v["ax"], v["ay"], V, beta, q, lateral)
     alpha_f, alpha_r = slip_angles({"beta": beta, "r": V / R, "delta": delta}, {**q, "V": V})
     tyre = model.tyre
     Fx = wheel_shares(q["drive_front"]) * v["F_drive"]
@@ -64,12 +63,7 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
     Fy, residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx,
                                slip_ratios, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
-    Fxf, Fxr, Fyf, Fyr = Fx[0] + Fx[1], Fx[2] + Fx[3], Fy[0] + Fy[1], Fy[2] + Fy[3]
-    resist = drag(V, q) + q["c_rr"] * (q["m"] * G + downforce(V, q))
-    FX = Fxf * ca.cos(delta) - Fyf * ca.sin(delta) + Fxr - resist * ca.cos(beta)
-    FY = Fxf * ca.sin(delta) + Fyf * ca.cos(delta) + Fyr - resist * ca.sin(beta)
-    a, b = cg_distances(q)
-    Mz = a * (Fxf * ca.sin(delta) + Fyf * ca.cos(delta)) - b * Fyr
+    FX, FY, Mz = body_forces(delta, beta, V, Fx, Fy, q)
     return dict(Fz=Fz, Fx=Fx, Fy=Fy, D=D, FX=FX, FY=FY, Mz=Mz, residual=residual,
                 alpha=ca.vertcat(alpha_f, alpha_r))
 
