@@ -13,12 +13,24 @@ m/s) of the default hairpin, both models, in one process, with the one-way warm 
 (``--strategy continuation``) and the default ``best``: seconds per point. The issue's
 target is a cold solve of the default hairpin <= 1 s per model; timings are of this machine,
 now: read them as figures, not as pass/fail.
+
+Then (``targets``; alone with ``--targets-only``) the targets of the free-speed engine, each
+beside the old engine (MUMPS' automatic ordering and 1000 % workspace, no mesh placement)
+timed in the same run: ``solve nvf_hairpin.yaml --verify`` as a user runs it, the certified
+answer per model (the default solve, its mesh placed, verified, against the limit
+extrapolated from N = 80/160/320), the cost of N = 160 against N = 40, the N = 320 solve,
+``--verify`` of every bundled free-speed problem at its default, and the U-turn at N = 40
+and 160. Solve times there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded
+machine disturbs less than the wall clock.
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
+import subprocess
+import sys
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
@@ -67,12 +79,106 @@ def compiled_cache(problem, repeats: int) -> None:
                   f"{'met' if solve <= TARGET else 'NOT met'}", flush=True)
 
 
+OLD_ENGINE = {"solver.ipopt": {"mumps_pivot_order": 7, "mumps_mem_percent": 1000},
+              "transcription.place": False}
+"""The engine before issue 20, as problem settings: MUMPS' automatic ordering and IPOPT's
+1000 % workspace, no mesh placement (the baseline timed beside the current engine)."""
+
+
+def _cli(args: list[str]) -> tuple[float, int, str]:
+    """(wall [s], exit code, last stdout line) of ``python -m uturn_ocp`` with ``args``."""
+    start = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "uturn_ocp", *args], capture_output=True,
+                          text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+    return time.perf_counter() - start, proc.returncode, proc.stdout + proc.stderr
+
+
+def _sets(settings: dict) -> list[str]:
+    out = []
+    for key, value in settings.items():
+        if isinstance(value, dict):
+            out += [a for k, v in value.items() for a in ("--set", f"{key}.{k}={v}")]
+        else:
+            out += ["--set", f"{key}={str(value).lower()}"]
+    return out
+
+
+def _timed_solve(problem, model: str, N: int) -> tuple[float, int, float]:
+    """(CPU seconds, iterations, T) of one cold solve at N (no placement), build cached."""
+    nlp.transcription(problem, model, N)
+    nlp.built(problem, model, N)
+    start = time.process_time()
+    r = nlp.solve(problem, model, N)
+    return time.process_time() - start, r.iterations, r.final_time
+
+
+def targets(paths: dict) -> None:
+    """The issue-20 targets, each beside the old engine (``OLD_ENGINE``) in the same run."""
+    hairpin = paths["nvf_hairpin"]
+    print("\n== targets (issue 20); old = MUMPS auto ordering and 1000 % workspace, no "
+          "mesh placement, timed in the same run")
+    for label, extra in (("now", []), ("old", _sets(OLD_ENGINE))):
+        wall, code, out = _cli(["solve", str(hairpin), "--verify", *extra])
+        print(f"solve nvf_hairpin.yaml --verify ({label}): wall {wall:.1f} s, exit {code} "
+              f"({'passes' if code == 0 else 'fails'}; target: passes, <= 3 s)", flush=True)
+    problem = uo.load_problem(hairpin)
+    old = uo.override(problem, OLD_ENGINE)
+    for model in FREE_PAIR:  # certified: verify passes, T within 0.1 % of the converged limit
+        start = time.perf_counter()
+        r = uo.solve_models(problem, [model])[model]
+        check = uo.verify(r, problem)
+        wall = time.perf_counter() - start
+        levels = {N: _timed_solve(old, model, N)[2] for N in (80, 160, 320)}
+        d1, d2 = levels[80] - levels[160], levels[160] - levels[320]
+        order = math.log2(d1 / d2) if d1 * d2 > 0 else math.nan
+        limit = levels[320] - d2 / (2 ** order - 1) if order > 0 else levels[320]
+        gap = (r.final_time - limit) / limit
+        print(f"certified {model}: {wall:.1f} s wall (solve, placement over "
+              f"{' -> '.join(str(st['intervals']) for st in r.refinement['steps'])}, verify "
+              f"{check.status}); T {r.final_time:.6f} s, converged limit {limit:.6f} s "
+              f"(N = 80/160/320, order {order:.2f}): {100 * gap:+.3f} % (target: passes, "
+              "within 0.1 %, <= 10 s)", flush=True)
+    for model in ("four_wheel_free", "bicycle_free"):
+        rows = {}
+        for label, p in (("now", problem), ("old", old)):
+            rows[label] = {N: _timed_solve(p, model, N) for N in (40, 160)}
+        now, base = rows["now"], rows["old"]
+        print(f"hairpin {model}, cold, N = 160 against N = 40: CPU {now[160][0]:.1f} / "
+              f"{now[40][0]:.2f} s = {now[160][0] / now[40][0]:.2f}x, iterations {now[160][1]} / "
+              f"{now[40][1]} = {now[160][1] / now[40][1]:.2f}x (old: {base[160][0]:.1f} / "
+              f"{base[40][0]:.2f} s = {base[160][0] / base[40][0]:.2f}x, {base[160][1]} / "
+              f"{base[40][1]} iterations; N = 160 now {now[160][0] / base[160][0]:.2f}x the old "
+              "time; target <= 4.5x, <= 1.3x)", flush=True)
+    seconds, iterations, T = _timed_solve(problem, "four_wheel_free", 320)
+    print(f"hairpin four_wheel_free N = 320: {seconds:.1f} s CPU, {iterations} iterations, "
+          f"T {T:.6f} s (target: solves, <= 30 s)", flush=True)
+    for name in PROBLEMS[1:]:
+        p = uo.load_problem(paths[name])
+        results = uo.solve_models(p)
+        checks = uo.verify_all(results, p)
+        print(f"{name}: default mesh --verify: " + ", ".join(
+            f"{m} {c.status} (N = {results[m].intervals})" for m, c in checks.items()),
+            flush=True)
+    nvf = uo.load_problem()
+    for N in (40, 160):
+        now, base = _timed_solve(nvf, "four_wheel", N), _timed_solve(
+            uo.override(nvf, {"solver.ipopt": OLD_ENGINE["solver.ipopt"]}), "four_wheel", N)
+        print(f"U-turn four_wheel N = {N}: {now[0]:.2f} s CPU, {now[1]} iterations (old "
+              f"{base[0]:.2f} s, {base[1]} iterations: {now[0] / base[0]:.2f}x; target: no "
+              f"slower at N = 40, <= 1.5 s at N = 160)", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--compiled", action="store_true",
                         help="also the default hairpin from the compiled cache (needs gcc)")
+    parser.add_argument("--targets-only", action="store_true",
+                        help="only the issue-20 targets against the old engine")
     args = parser.parse_args()
+    if args.targets_only:
+        targets({p.stem: p for p in bundled_problems()})
+        return
     paths = {p.stem: p for p in bundled_problems()}
     print(f"OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}, repeats={args.repeats}")
     print(f"{'problem':<18}{'model':<17}{'build s':>9}{'solve s':>9}{'iters':>7}"
@@ -116,6 +222,7 @@ def main() -> None:
         print(f"  {row['model']:<16} V_e = {row['manoeuvre.entry_speed']:5.1f} m/s: "
               f"T = {row['final_time']:.4f} s ({row['status']})")
     print(f"\ntarget: cold solve of nvf_hairpin <= {TARGET:.1f} s per model")
+    targets(paths)
 
 
 if __name__ == "__main__":

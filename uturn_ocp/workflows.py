@@ -14,7 +14,7 @@ import numpy as np
 from . import config
 from .analysis import sensitivity
 from .analysis.results import Result, result_of
-from .analysis.verify import verify, verify_all
+from .analysis.verify import interval_excess, verify, verify_all
 from .config.schema import Problem
 from .models import registry, validity
 from .ocp.base import Start
@@ -103,12 +103,23 @@ def solve_models(problem: Problem, models=None, intervals: int | None = None,
     return dict(zip(models, side_by_side(_solve_model, tasks, jobs)))
 
 
+def places_mesh(problem: Problem) -> bool:
+    """Whether a solve places its mesh on the path limits (``transcription.place``; null: the
+    manoeuvre's ``place_mesh``)."""
+    from .ocp import manoeuvre
+    setting = problem.transcription.place
+    return manoeuvre(problem).place_mesh if setting is None else setting
+
+
 def _solve_model(problem: Problem, model: str, starts: int, intervals: int | None,
                  refine: bool, sensitivities: bool) -> Result:
     """One model of :func:`solve_models`: its starts, refinement and sensitivities."""
     solution = strategies.solve_starts(problem, model, starts, intervals)
     if refine and solution.success:
         solution = refinement.refine(problem, model, first=solution, starts=starts)
+    elif places_mesh(problem) and solution.success:
+        solution = refinement.place(problem, model, first=solution, starts=starts,
+                                    check=lambda s: interval_excess(result_of(s), problem))
     result = result_of(solution)
     if sensitivities:
         result.sensitivities = sensitivity.of(solution)

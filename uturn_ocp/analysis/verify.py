@@ -224,35 +224,64 @@ class Verification:
         return out
 
 
-def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
-    """{limit name: (worst excess in the limit's unit, its scale, at, part)} on the simulated
-    grid: each path limit of the model, every tyre's load (a physical requirement whether or
-    not the model constrains it) and each limited state, control and algebraic. ``values``:
-    the NLP parameters by name (the limits); ``at``: the worst sample's independent variable
-    (t, or s on a road); ``part``: for a limit of several entries, which one
-    (``PathLimit.parts``), else ''."""
-    out = {}
+def _excesses(model: VehicleModel, sim: Simulation, values: dict):
+    """(name, excess (n, k) in the limit's unit, scale (n, k), parts) of each checked limit on
+    the simulated grid: each path limit of the model, every tyre's load (a physical
+    requirement whether or not the model constrains it) and each limited state, control and
+    algebraic; ``values``: the NLP parameters by name (the limits)."""
+    n = sim.t.size
 
-    def worst(name, excess, scale, parts=()):
-        """``excess`` (n,) or (n, k), the k entries named ``parts``."""
-        excess = np.asarray(excess, float).reshape(sim.t.size, -1)
-        i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
-        part = parts[j] if len(parts) == excess.shape[1] > 1 else ""
-        out[name] = (float(excess[i, j]), float(np.max(scale)), float(sim.t[i]), part)
+    def block(excess, scale):
+        excess = np.asarray(excess, float).reshape(n, -1)
+        return excess, np.broadcast_to(np.asarray(scale, float).reshape(n, -1)
+                                       if np.ndim(scale) else scale, excess.shape)
 
     for lim in model.path_limits:
         if lim.name == "wheel_load":
             continue
-        block = model.h.slice(lim.name)
-        h, scale = sim.h[:, block], sim.h_scale[:, block]
-        worst(lim.name, np.maximum(h - lim.upper, lim.lower - h) * scale, scale, lim.parts)
+        sl = model.h.slice(lim.name)
+        h, scale = sim.h[:, sl], sim.h_scale[:, sl]
+        yield (lim.name, *block(np.maximum(h - lim.upper, lim.lower - h) * scale, scale),
+               lim.parts)
     loads = np.column_stack([sim[f"Fz_{w}"] for w in WHEELS])
-    worst("wheel_load", -loads, values["m"] * G, WHEEL_LOAD.parts)
+    yield ("wheel_load", *block(-loads, values["m"] * G), WHEEL_LOAD.parts)
     for layout in (model.x, model.u, model.z):
         for e in layout:
             if e.limit is not None:
                 bound = values[e.limit]
-                worst(e.label or e.name, np.abs(sim[e.name]) - bound, bound)
+                yield (e.label or e.name, *block(np.abs(sim[e.name]) - bound, bound), ())
+
+
+def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
+    """{limit name: (worst excess in the limit's unit, its scale, at, part)} on the simulated
+    grid (the limits of ``_excesses``); ``at``: the worst sample's independent variable (t,
+    or s on a road); ``part``: for a limit of several entries, which one
+    (``PathLimit.parts``), else ''."""
+    out = {}
+    for name, excess, scale, parts in _excesses(model, sim, values):
+        i, j = np.unravel_index(int(np.argmax(excess)), excess.shape)
+        part = parts[j] if len(parts) == excess.shape[1] > 1 else ""
+        out[name] = (float(excess[i, j]), float(np.max(scale)), float(sim.t[i]), part)
+    return out
+
+
+def interval_excess(result: Result, problem: Problem, substeps: int = SUBSTEPS) -> np.ndarray:
+    """The largest excess over any checked limit of the re-integrated ``result`` in each mesh
+    interval, (N,), relative to the limit as :func:`verify` measures it (a value above
+    ``CONSTRAINT_TOL`` fails the check there; 0 where every limit is kept; inf in the
+    interval where IDAS failed, the ones after it unchecked, 0): the true dynamics' view of
+    where the mesh needs refining (``solve.refinement.place``)."""
+    run = _run(result, problem, substeps)
+    if run is None:
+        raise ArgumentError("result", result.status, "must hold a solution to re-integrate")
+    tr, model, values, sim = run[:4]
+    out = np.zeros(tr.intervals)
+    checked = sim.interval >= 0
+    if not sim.success:
+        out[min(int(sim.interval.max()) + 1, tr.intervals - 1)] = np.inf
+    for _, excess, scale, _ in _excesses(model, sim, values):
+        worst = np.max(excess / np.where(scale > 0, scale, 1.0), axis=1)
+        np.maximum.at(out, sim.interval[checked], np.maximum(worst[checked], 0.0))
     return out
 
 
@@ -295,22 +324,13 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
                             "tolerances must be > 0 (`constraint_tol` >= 0) and `substeps` >= 1")
     tols = dict(position_tol=position_tol, heading_tol=heading_tol,
                 constraint_tol=constraint_tol)
-    traj, mesh = result.trajectory, result.mesh
-    if not traj or not mesh or "P" not in result.warm:
+    run = _run(result, problem, substeps)
+    if run is None:
         return Verification(result.model, "not_verified",
                             f"no solution to re-integrate (solver status {result.status})",
                             **tols)
-    tr = nlp.transcription(problem, result.model, result.intervals)
-    model = tr.model
-    P = np.asarray(result.warm["P"], float)
-    p, values = tr.model_parameters(P), tr.values(P)
-    variable = tr.ocp.horizon.variable  # t, or s on a road (time then a state)
-    t_mesh = np.asarray(mesh[variable], float)
-    t_nodes = np.asarray(traj[variable], float)
-    k_nodes, s_nodes = _locate(t_nodes, t_mesh)
-    x0 = {name: traj[name][0] for name in model.x.names}
-    sim = simulate(model, p, t_mesh, {name: mesh[name] for name in model.u.names}, x0,
-                   substeps=substeps, extra=s_nodes[k_nodes >= 0])
+    tr, model, values, sim, t_mesh, t_nodes = run
+    traj, variable = result.trajectory, tr.ocp.horizon.variable
     if not sim.success:
         return Verification(result.model, "failed", f"re-integration failed: {sim.message}"
                             + _fold_hint(model), grid_points=sim.t.size, **tols)
@@ -362,6 +382,27 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
                         {k: max(v, 0.0) for k, (v, *_) in excess.items()},
                         {k: where for k, (_, _, where, _) in excess.items()}, **tols,
                         grid_points=int(sim.t.size))
+
+
+def _run(result: Result, problem: Problem, substeps: int):
+    """(transcription, model, parameters by name, simulation, t_mesh, t_nodes) of ``result``
+    re-integrated from its initial state under its controls, the nodes among the output
+    points; None when it holds no solution."""
+    traj, mesh = result.trajectory, result.mesh
+    if not traj or not mesh or "P" not in result.warm:
+        return None
+    tr = nlp.transcription(problem, result.model, result.intervals)
+    model = tr.model
+    P = np.asarray(result.warm["P"], float)
+    p, values = tr.model_parameters(P), tr.values(P)
+    variable = tr.ocp.horizon.variable  # t, or s on a road (time then a state)
+    t_mesh = np.asarray(mesh[variable], float)
+    t_nodes = np.asarray(traj[variable], float)
+    k_nodes, s_nodes = _locate(t_nodes, t_mesh)
+    x0 = {name: traj[name][0] for name in model.x.names}
+    sim = simulate(model, p, t_mesh, {name: mesh[name] for name in model.u.names}, x0,
+                   substeps=substeps, extra=s_nodes[k_nodes >= 0])
+    return tr, model, values, sim, t_mesh, t_nodes
 
 
 def _locate(t: np.ndarray, t_mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -327,6 +327,14 @@ class Transcription(_Frozen):
     refine_max_iter: Annotated[int, Field(ge=1, le=50)] = Field(
         default=6, description="largest number of re-meshes (each one a solve) [-]"
     )
+    place: Optional[bool] = Field(
+        default=None,
+        description="place the mesh on the path limits: after the first solve, split the "
+        "intervals whose path limits are exceeded between the collocation points by more than "
+        "1e-3 of the limit and re-solve warm, until none is (solve.refinement.place) [-]; "
+        "null means the manoeuvre's default: on for the free-speed manoeuvres, off for the "
+        "U-turn",
+    )
 
 
 IpoptValue = Union[str, int, float]

@@ -77,6 +77,13 @@ class FreeSpeed:
 
     speed: ClassVar[str] = "free"
     name: ClassVar[str] = "free"
+    branches: ClassVar[bool] = False
+    """No known branches of optima (one default start): a re-mesh starts warm from the moved
+    solution alone (solve.refinement)."""
+    place_mesh: ClassVar[bool] = True
+    """The default mesh is placed on the path limits after the first solve
+    (``transcription.place`` null: solve.refinement.place), so it keeps them between the
+    collocation points as ``--verify`` checks."""
 
     # --- pieces of the Ocp ------------------------------------------------------------------
     def free_ocp(self, model: VehicleModel, **specific) -> Ocp:

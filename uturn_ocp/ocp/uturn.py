@@ -72,6 +72,11 @@ class UTurn:
     name: ClassVar[str] = "uturn"
     speed: ClassVar[str] = "constant"
     """The kind of model it takes (``models.registry``: constant-speed chassis)."""
+    branches: ClassVar[bool] = True
+    """Its optima come in known branches (a gentle and a countersteer exit,
+    docs/validation.md §4): a re-mesh solves the default starts again (solve.refinement)."""
+    place_mesh: ClassVar[bool] = False
+    """The default mesh is kept as it is (``transcription.place`` null)."""
 
     @classmethod
     def of(cls, problem: Problem) -> "UTurn":

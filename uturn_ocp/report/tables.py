@@ -132,10 +132,18 @@ def extras_table(results: dict) -> str:
             f = r.refinement
             steps = " -> ".join(f"{st['intervals']}" for st in f["steps"])
             last = f["steps"][-1]
-            lines.append(f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
-                         f" (tol {f['tolerance']:.1e}, limits {f['limit_tolerance']:.0e}): "
-                         f"intervals {steps}, max defect {last['max_error']:.2e}, largest "
-                         f"limit excess between the points {last['max_limit_excess']:.2e}; "
+            iterations = " + ".join(f"{st['iterations']}" for st in f["steps"])
+            if f.get("kind") == "placement":
+                head = (f"{name}: mesh placed on the path limits "
+                        f"({'kept' if f['converged'] else 'NOT kept'} between the points to "
+                        f"{f['limit_tolerance']:.0e}): ")
+                defect = ""
+            else:
+                head = (f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
+                        f" (tol {f['tolerance']:.1e}, limits {f['limit_tolerance']:.0e}): ")
+                defect = f"max defect {last['max_error']:.2e}, "
+            lines.append(f"{head}intervals {steps}, {defect}largest limit excess between the "
+                         f"points {last['max_limit_excess']:.2e}; iterations {iterations}; "
                          f"{f['total_solve_time']:.1f} s of solving over the steps")
     return "".join(f"{line}\n" for line in ([""] + lines if lines else []))
 

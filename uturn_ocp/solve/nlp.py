@@ -47,11 +47,18 @@ IPOPT_STATUS = {
 }
 """IPOPT return status -> (success, message)."""
 
-LIGHT_MUMPS = {"mumps_permuting_scaling": 0, "mumps_scaling": 8}
+LIGHT_MUMPS = {"mumps_permuting_scaling": 0, "mumps_scaling": 8, "mumps_pivot_order": 0,
+               "mumps_mem_percent": 50}
 """MUMPS without its MC64 permuting scaling, which costs more than the factorization of these
 KKT systems, keeping its cheap iterative row/column scaling (measured on 18 cold NVF solves:
 4.6 s against 6.4 s with MUMPS' defaults; with no scaling at all one of them took 30 times
-longer per iteration)."""
+longer per iteration); the approximate minimum degree ordering (AMD, pivot order 0) instead
+of MUMPS' automatic choice, whose fill grows faster than N on these banded KKT systems; and
+50 % workspace headroom instead of IPOPT's 1000 %, whose allocation is paid at every
+factorization (IPOPT raises it when MUMPS asks). Measured in CPU time with the same
+iterations and optima (scripts/benchmark_hairpin.py prints the ratios): the four-wheel
+U-turn at N = 160 1.46x faster, at N = 40 the same; the free-speed hairpin 1.6-1.9x faster
+at N = 80-160."""
 
 OPTION_SETS = {
     "cold": dict(LIGHT_MUMPS),

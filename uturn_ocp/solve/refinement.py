@@ -1,16 +1,25 @@
 """Adaptive mesh refinement: the splitting rule and the driver loop (the error estimates are
 the transcription's, ``transcription.error``).
 
-From a solve on the problem's default mesh, every interval whose error estimate exceeds the
-tolerance, or whose path limits are exceeded between the collocation points by more than
-``LIMIT_TOL`` of the limit, is split and the problem re-solved (the default strategy's starts
-and the previous solution moved onto the new mesh, the best kept), until every interval is
-under both or the re-mesh budget is spent.
+:func:`refine`: from a solve on the problem's default mesh, every interval whose error
+estimate exceeds the tolerance, or whose path limits are exceeded between the collocation
+points by more than ``LIMIT_TOL`` of the limit, is split and the problem re-solved, until
+every interval is under both or the re-mesh budget is spent. :func:`place` is the same loop
+on the path-limit excess alone: the default of the free-speed manoeuvres, so that their
+default mesh keeps every limit between the points (``transcription.place``).
+
+Each re-solve starts warm from the previous primal-dual point moved onto the new mesh
+(``transcription.remesh.move``). Where a manoeuvre's optima come in known branches
+(``branches``: the U-turn's gentle and countersteer exits), the default strategy's starts are
+solved on every new mesh too and the best kept, since a moved solution can leave the best
+branch; elsewhere the starts are solved again only if the warm re-solve fails or its final
+time jumps by more than ``BRANCH_JUMP`` (a change far beyond any mesh error: a branch).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, replace
+from typing import Callable
 
 import numpy as np
 
@@ -18,8 +27,18 @@ from ..config.errors import ArgumentError
 from ..config.schema import Problem
 from ..transcription import error_estimate, limit_excess
 from ..transcription.error import LIMIT_TOL
+from ..transcription.remesh import move
+from . import nlp
 from .nlp import Solution
-from .strategies import DEFAULT_STARTS, check_starts, solve_robust, solve_starts
+from .strategies import DEFAULT_STARTS, better, check_starts, solve_robust, solve_starts
+
+BRANCH_JUMP = 0.01
+"""A warm re-solve whose final time moves by more than this fraction from the previous mesh's
+is taken for a branch change and checked against the default starts [-]."""
+PLACE_STEPS = 8
+"""Largest number of re-meshes of :func:`place` [-]."""
+PLACE_PIECES = 8
+"""Most pieces :func:`place` cuts an interval into at once [-]."""
 
 
 def split(fractions: np.ndarray, errors: np.ndarray, tol: float, degree: int,
@@ -43,7 +62,9 @@ def split(fractions: np.ndarray, errors: np.ndarray, tol: float, degree: int,
 @dataclass(frozen=True)
 class RefineStep:
     """One solve of the refinement: intervals, largest error estimate [-], largest path-limit
-    excess between the points [-], T [s], R_eff [m]."""
+    excess between the points [-], T [s], R_eff [m], IPOPT iterations, solve time [s], and
+    how it was solved (``warm``: from the moved previous point; ``starts``: the default
+    starts as well, or instead)."""
 
     intervals: int
     max_error: float
@@ -54,21 +75,22 @@ class RefineStep:
     iterations: int
     solve_time: float
     success: bool
+    how: str = "first"
 
 
 def refine(problem: Problem, model: str, tol: float | None = None,
            max_iter: int | None = None, intervals: int | None = None,
            first: Solution | None = None, starts: int = DEFAULT_STARTS) -> Solution:
     """Solve on the problem's default mesh (graded by ``transcription.grading``), then split
-    the intervals whose error estimate exceeds ``tol`` and re-solve, until every interval is
-    under ``tol`` or ``max_iter`` re-meshes.
+    the intervals whose error estimate exceeds ``tol`` or whose path limits are exceeded
+    between the points, and re-solve, until every interval is under both or ``max_iter``
+    re-meshes.
 
-    Every solve is the default strategy on its mesh (``solve_starts`` with the first
-    ``starts`` start points) and, after a re-mesh, also from the previous solution
-    interpolated onto the new mesh; the best is kept. The interpolated solution alone can
-    leave the best branch (a bang-bang exit moved onto new intervals), so ``starts=0``
-    (the interpolated solution only, the first solve from the default start) is offered for
-    studying the refinement itself, not as the answer.
+    Every re-solve starts from the previous solution moved onto the new mesh (primal and
+    dual); where the manoeuvre's optima come in branches, or the warm re-solve fails or
+    jumps (module docstring), the default strategy (``solve_starts`` with the first
+    ``starts`` start points and the moved solution as a further start) too, the best kept.
+    ``starts=0``: the moved solution only, for studying the refinement itself.
 
     ``tol`` [-] and ``max_iter`` default to ``transcription.refine_tol`` and
     ``transcription.refine_max_iter``; ``first``: a solved Solution of this problem to start
@@ -85,39 +107,92 @@ def refine(problem: Problem, model: str, tol: float | None = None,
         raise ArgumentError("max_iter", max_iter, "must be an integer >= 0")
     if starts != 0:
         check_starts(starts)
-    N = first.transcription.intervals if first is not None else intervals or settings.intervals
-    fractions, start, history = None, None, []
-    best, total_time = None, 0.0
+    return _loop(problem, model, tol, int(max_iter), intervals, first, starts,
+                 max_pieces=4, kind="refinement")
+
+
+def place(problem: Problem, model: str, first: Solution, max_iter: int = PLACE_STEPS,
+          starts: int = DEFAULT_STARTS, check: Callable | None = None) -> Solution:
+    """``first`` on a mesh that keeps the path limits between the collocation points: the
+    intervals whose limits are exceeded there by more than ``LIMIT_TOL`` are split (up to
+    ``PLACE_PIECES`` pieces each) and the problem re-solved warm, at most ``max_iter``
+    times (the loop of :func:`refine` on the limit excess alone; the collocation defect is
+    not a criterion). ``check(solution) -> (N,)``: a further excess per interval in the same
+    units, e.g. the re-integration's (``analysis.verify.interval_excess``), so that the
+    true dynamics keep the limits too, not only the collocation polynomial."""
+    if not first.success:
+        return first
+    return _loop(problem, model, math.inf, max_iter, None, first, starts,
+                 max_pieces=PLACE_PIECES, kind="placement", check=check)
+
+
+def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: int | None,
+          first: Solution | None, starts: int, max_pieces: int, kind: str,
+          check: Callable | None = None) -> Solution:
+    N = first.transcription.intervals if first is not None else \
+        intervals or problem.transcription.intervals
+    history, best, total_time, result = [], None, 0.0, first
     for iteration in range(max_iter + 1):
-        if iteration == 0 and first is not None:
-            result = first
-        elif starts:
-            result = solve_starts(problem, model, starts, N, fractions, previous=start)
+        if iteration == 0:
+            how = "first"
+            if result is None:
+                result = solve_starts(problem, model, starts, N) if starts else \
+                    solve_robust(problem, model, N)
         else:
-            result = solve_robust(problem, model, N, fractions=fractions, start=start)
+            result, how = _resolve(problem, model, best, fractions, starts)
         total_time += result.solve_time
         if not result.success:
             history.append(RefineStep(N, math.nan, math.nan, math.nan, math.nan,
-                                      result.iterations, result.solve_time, False))
+                                      result.iterations, result.solve_time, False, how))
             break
         tr = result.transcription
-        errors = error_estimate(tr, result.w, result.P)
+        errors = error_estimate(tr, result.w, result.P) if math.isfinite(tol) else \
+            np.zeros(tr.intervals)
         excess = limit_excess(tr, result.w, result.P)
+        if check is not None:
+            excess = np.maximum(excess, check(result))
         history.append(RefineStep(N, float(errors.max()), float(excess.max()),
                                   result.final_time,
                                   result.metrics().get("effective_radius", math.nan),
-                                  result.iterations, result.solve_time, True))
+                                  result.iterations, result.solve_time, True, how))
         best = result
         if (errors.max() <= tol and excess.max() <= LIMIT_TOL) or iteration == max_iter:
             break
-        fractions = split(tr.fractions(result.P), errors, tol, tr.method.degree,
-                          excess=excess)
-        start = result.polynomial().start()
+        fractions = split(tr.fractions(result.P), errors, min(tol, 1.0), tr.method.degree,
+                          max_pieces=max_pieces, excess=excess)
         N = fractions.size
     final = best if best is not None else result
     converged = (best is not None and history[-1].success and history[-1].max_error <= tol
                  and history[-1].max_limit_excess <= LIMIT_TOL)
-    info = {"tolerance": tol, "limit_tolerance": LIMIT_TOL, "max_iter": max_iter,
-            "converged": bool(converged),
+    info = {"kind": kind, "tolerance": tol if math.isfinite(tol) else None,
+            "limit_tolerance": LIMIT_TOL, "max_iter": max_iter, "converged": bool(converged),
             "total_solve_time": total_time, "steps": [asdict(s) for s in history]}
     return replace(final, refinement=info)
+
+
+def _resolve(problem: Problem, model: str, previous: Solution, fractions: np.ndarray,
+             starts: int) -> tuple[Solution, str]:
+    """The problem on the mesh ``fractions``, from ``previous``; (the solution, how).
+
+    Where the manoeuvre's optima come in branches: the default strategy with the previous
+    solution moved onto the mesh as a further start, the best kept ('starts'). Elsewhere:
+    warm from the previous primal-dual point moved onto the mesh ('warm'), and the default
+    strategy too if that fails or jumps ('warm+starts'). ``starts=0``: warm only."""
+    N = fractions.size
+    branches = getattr(previous.transcription.ocp.manoeuvre, "branches", False)
+    if starts and branches:
+        return solve_starts(problem, model, starts, N, fractions,
+                            previous=previous.polynomial().start()), "starts"
+    tr = nlp.transcription(problem, model, N)
+    _, _, P = nlp.parameters(problem, tr, fractions)
+    warm = move(previous.transcription, previous.warm, tr, P)
+    result = solve_robust(problem, model, N, warm=warm, fractions=fractions)
+    jumped = (not result.success or abs(result.final_time - previous.final_time)
+              > BRANCH_JUMP * abs(previous.final_time))
+    if not (starts and jumped):
+        return result, "warm"
+    others = solve_starts(problem, model, starts, N, fractions,
+                          previous=previous.polynomial().start())
+    best = better(result, others)
+    return replace(best, iterations=result.iterations + others.iterations,
+                   solve_time=result.solve_time + others.solve_time), "warm+starts"

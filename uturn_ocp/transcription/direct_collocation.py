@@ -119,6 +119,9 @@ class Transcription:
     mayer: ca.SX | None = field(default=None, repr=False)
     """The objective without the control regularisation (the NLP's ``f`` less the weighted
     interval efforts), for derivatives assembled interval by interval (``derivatives``)."""
+    row_counts: dict = field(default_factory=dict, repr=False)
+    """How the rows of g are laid out: ``interval`` rows per interval (N such blocks first),
+    then ``terminal``, ``initial`` and ``node`` rows per mesh node (N + 1 such blocks)."""
 
     @property
     def model(self):
@@ -495,17 +498,22 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
         _columns(w, index["Z"]), T_in, G_in, fraction.T, ca.repmat(P, 1, N))
     g, lbg, ubg = [ca.vec(g_k)], [np.tile(lo_k, N)], [np.tile(hi_k, N)]
 
-    def add(constraints):
+    def add(constraints) -> int:
+        count = 0
         for expr, lo, hi in constraints:
             g.append(expr)
             n = expr.numel()
             lbg.append(np.broadcast_to(lo, n))
             ubg.append(np.broadcast_to(hi, n))
+            count += n
+        return count
 
-    add(ocp.terminal(model.x.split(X_of(index["X"][N])), globals_, q))
-    add(ocp.initial_constraints(model.x.split(X_of(index["X"][0])), globals_, q))
-    for k in range(N + 1):
-        add(ocp.nodes(model.x.split(X_of(index["X"][k])), globals_, q))
+    row_counts = {"interval": interval.size1_out(0),
+                  "terminal": add(ocp.terminal(model.x.split(X_of(index["X"][N])), globals_, q)),
+                  "initial": add(ocp.initial_constraints(model.x.split(X_of(index["X"][0])),
+                                                         globals_, q))}
+    row_counts["node"] = [add(ocp.nodes(model.x.split(X_of(index["X"][k])), globals_, q))
+                          for k in range(N + 1)][0]
 
     mayer = objective = ocp.objective(T_scaled, globals_)
     if ocp.control_weight:
@@ -514,7 +522,7 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(ocp, method, colloc, P_layout, index, nlp, lbw, ubw,
                          np.concatenate(lbg).astype(float), np.concatenate(ubg).astype(float),
-                         interval, ca.SX(mayer))
+                         interval, ca.SX(mayer), row_counts)
 
 
 def _columns(w: ca.SX, index: np.ndarray) -> ca.SX:

@@ -62,10 +62,15 @@ class Polynomial:
     def intervals(self) -> int:
         return self.u.shape[0]
 
-    def locate(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """Interval index k and local time tau in [0, 1] of each time t [s]."""
+    def locate(self, t, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
+        """Interval index k and local time tau in [0, 1] of each time t [s]; a time on a mesh
+        boundary is the start of the interval after it (``side`` 'right') or the end of the
+        one before it ('left')."""
         t = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self.T)
-        k = np.clip(np.searchsorted(self.t_mesh, t, side="right") - 1, 0, self.intervals - 1)
+        # within round-off of a boundary is on it (a point at tau = 1 computed as t_k + h_k)
+        nudge = 1e-12 * self.T * (1 if side == "right" else -1)
+        k = np.clip(np.searchsorted(self.t_mesh, t + nudge, side=side) - 1, 0,
+                    self.intervals - 1)
         h = np.diff(self.t_mesh)[k]
         return k, np.clip((t - self.t_mesh[k]) / h, 0.0, 1.0)
 
@@ -75,8 +80,10 @@ class Polynomial:
         return np.einsum("ij,ijn->in", lagrange(self.tau, tau), self.nodes[k])
 
     def algebraic(self, t) -> np.ndarray:
-        """The algebraics (n, nz) at t [s] from the polynomial through the collocation points."""
-        k, tau = self.locate(t)
+        """The algebraics (n, nz) at t [s] from the polynomial through the collocation points
+        (a mesh boundary belongs to the interval it ends: a Radau interval's last collocation
+        point)."""
+        k, tau = self.locate(t, side="left")
         return np.einsum("ij,ijn->in", lagrange(self.tau[1:], tau), self.z_nodes[k])
 
     def control(self, t) -> np.ndarray:

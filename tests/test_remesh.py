@@ -1,0 +1,100 @@
+"""A solved primal-dual point moved onto another mesh (transcription.remesh), and the free-speed
+default mesh placed on the path limits (solve.refinement.place)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uturn_ocp as uo
+from uturn_ocp.analysis import verify
+from uturn_ocp.solve import nlp, refinement
+from uturn_ocp.transcription import limit_excess
+from uturn_ocp.transcription.error import LIMIT_TOL
+from uturn_ocp.transcription.remesh import move, quadrature_weights
+
+ROOT = Path(__file__).resolve().parents[1]
+HAIRPIN = uo.load_problem(ROOT / "problems" / "nvf_hairpin.yaml")
+FREE_PROBLEMS = ("nvf_hairpin", "fs_ev_hairpin", "nvf_min_hairpin", "nvf_skidpad",
+                 "nvf_acceleration")
+
+
+def test_quadrature_weights_are_radaus_and_integrate_the_degree_they_should():
+    tr = nlp.transcription(uo.load_problem(), "bicycle", 4)
+    w = quadrature_weights(tr.colloc.tau)
+    tau = tr.colloc.tau[1:]
+    assert w.sum() == pytest.approx(1.0, abs=1e-14)
+    for k in range(2 * tau.size - 1):  # Radau with d points: exact to degree 2d - 2
+        assert w @ tau ** k == pytest.approx(1.0 / (k + 1), abs=1e-13), k
+    assert w @ tau ** (2 * tau.size) != pytest.approx(1.0 / (2 * tau.size + 1), abs=1e-6)
+
+
+@pytest.mark.parametrize("problem, model, N", [(uo.load_problem(), "four_wheel", 12),
+                                               (HAIRPIN, "four_wheel_free", 12)])
+def test_moved_onto_its_own_mesh_a_point_is_itself(problem, model, N):
+    """Every multiplier goes through its density and back with the same weights: on the same
+    mesh the moved primal-dual point is the original, block by block."""
+    s = nlp.solve(problem, model, N)
+    assert s.success
+    tr = s.transcription
+    moved = move(tr, s.warm, tr, s.P)
+    np.testing.assert_allclose(moved["w"], np.clip(s.w, tr.lbw, tr.ubw), atol=1e-9)
+    np.testing.assert_allclose(moved["lam_x"], s.lam_x, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(moved["lam_g"], s.lam_g, rtol=1e-9, atol=1e-12)
+    assert np.abs(s.lam_g).max() > 1e-3  # the test is not about zeros
+
+
+@pytest.mark.slow
+def test_a_moved_point_starts_a_split_mesh_nearer_its_optimum_than_a_cold_start():
+    """On the mesh the limit excess asks for, the warm solve from the moved primal-dual point
+    reaches the cold solve's optimum in fewer iterations."""
+    model = "bicycle_free"
+    s = nlp.solve(HAIRPIN, model, 30)
+    tr = s.transcription
+    excess = limit_excess(tr, s.w, s.P)
+    fractions = refinement.split(tr.fractions(s.P), np.zeros(tr.intervals), 1.0,
+                                 tr.method.degree, max_pieces=8,
+                                 excess=np.maximum(excess, 4.1 * LIMIT_TOL))
+    tr2 = nlp.transcription(HAIRPIN, model, fractions.size)
+    _, _, P = nlp.parameters(HAIRPIN, tr2, fractions)
+    warm = nlp.solve(HAIRPIN, model, fractions.size, move(tr, s.warm, tr2, P),
+                     fractions=fractions)
+    cold = nlp.solve(HAIRPIN, model, fractions.size, fractions=fractions)
+    assert warm.success and cold.success and warm.attempts == ("warm",)
+    assert warm.final_time == pytest.approx(cold.final_time, rel=1e-6)
+    assert warm.iterations < 0.7 * cold.iterations, (warm.iterations, cold.iterations)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", FREE_PROBLEMS)
+def test_every_bundled_free_speed_problem_verifies_on_its_default_mesh(name):
+    """The default solve places the mesh on the path limits, so the re-integration keeps every
+    limit between the nodes (and the position and heading) for both models."""
+    problem = uo.load_problem(ROOT / "problems" / f"{name}.yaml")
+    results = uo.solve_models(problem)
+    for model, r in results.items():
+        assert r.success, (name, model, r.status)
+        assert r.refinement["kind"] == "placement" and r.refinement["converged"]
+        check = verify(r, problem)
+        assert check.passed, (name, model, check.reason)
+
+
+def test_placement_is_a_manoeuvre_default_and_a_setting():
+    assert uo.workflows.places_mesh(HAIRPIN)
+    assert not uo.workflows.places_mesh(uo.load_problem())
+    off = uo.override(HAIRPIN, {"transcription.place": False})
+    assert not uo.workflows.places_mesh(off)
+    on = uo.override(uo.load_problem(), {"transcription.place": True})
+    assert uo.workflows.places_mesh(on)
+
+
+@pytest.mark.slow
+def test_placing_a_coarse_mesh_brings_the_optimum_no_further_from_the_converged_one():
+    """The placed mesh is the coarse mesh with the intervals that needed it split: its final
+    time is at least as close to a fine mesh's as the coarse mesh's is."""
+    coarse = uo.override(HAIRPIN, {"transcription.place": False})
+    model = "bicycle_free"
+    first = uo.solve_models(coarse, [model], intervals=30)[model]
+    placed = uo.solve_models(HAIRPIN, [model], intervals=30)[model]
+    fine = uo.solve_models(coarse, [model], intervals=160)[model]
+    assert placed.intervals > first.intervals
+    assert abs(placed.final_time - fine.final_time) <= abs(first.final_time - fine.final_time)
