@@ -144,7 +144,8 @@ def extras_table(results: dict) -> str:
                 defect = f"max defect {last['max_error']:.2e}, "
             lines.append(f"{head}intervals {steps}, {defect}largest limit excess between the "
                          f"points {last['max_limit_excess']:.2e}; iterations {iterations}; "
-                         f"{f['total_solve_time']:.1f} s of solving over the steps")
+                         f"{f['total_solve_time']:.1f} s of solving over the steps"
+                         + (f"; stopped before {f['stopped']}" if f.get("stopped") else ""))
     return "".join(f"{line}\n" for line in ([""] + lines if lines else []))
 
 

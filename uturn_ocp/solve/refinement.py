@@ -23,9 +23,9 @@ from typing import Callable
 
 import numpy as np
 
-from ..config.errors import ArgumentError
+from ..config.errors import ArgumentError, ProblemError
 from ..config.schema import Problem
-from ..transcription import error_estimate, limit_excess
+from ..transcription import Structure, error_estimate, limit_excess
 from ..transcription.error import LIMIT_TOL
 from ..transcription.remesh import move
 from . import nlp
@@ -35,7 +35,7 @@ from .strategies import DEFAULT_STARTS, better, check_starts, solve_robust, solv
 BRANCH_JUMP = 0.01
 """A warm re-solve whose final time moves by more than this fraction from the previous mesh's
 is taken for a branch change and checked against the default starts [-]."""
-PLACE_STEPS = 8
+PLACE_STEPS = 10
 """Largest number of re-meshes of :func:`place` [-]."""
 PLACE_PIECES = 8
 """Most pieces :func:`place` cuts an interval into at once [-]."""
@@ -131,7 +131,7 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
           check: Callable | None = None) -> Solution:
     N = first.transcription.intervals if first is not None else \
         intervals or problem.transcription.intervals
-    history, best, total_time, result = [], None, 0.0, first
+    history, best, total_time, result, stopped = [], None, 0.0, first, None
     for iteration in range(max_iter + 1):
         if iteration == 0:
             how = "first"
@@ -160,12 +160,19 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
             break
         fractions = split(tr.fractions(result.P), errors, min(tol, 1.0), tr.method.degree,
                           max_pieces=max_pieces, excess=excess)
+        try:  # a mesh beyond the resource bounds ends the refinement, with the last one kept
+            nlp.check_resources(Structure.of(problem, model, fractions.size),
+                                problem.solver.max_wall_time)
+        except ProblemError as exc:
+            stopped = f"{fractions.size} intervals: {exc.allowed}"
+            break
         N = fractions.size
     final = best if best is not None else result
     converged = (best is not None and history[-1].success and history[-1].max_error <= tol
                  and history[-1].max_limit_excess <= LIMIT_TOL)
     info = {"kind": kind, "tolerance": tol if math.isfinite(tol) else None,
             "limit_tolerance": LIMIT_TOL, "max_iter": max_iter, "converged": bool(converged),
+            "stopped": stopped,
             "total_solve_time": total_time, "steps": [asdict(s) for s in history]}
     return replace(final, refinement=info)
 
