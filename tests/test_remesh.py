@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from uturn_ocp.analysis import verify
 from uturn_ocp.solve import nlp, refinement
 from uturn_ocp.transcription import limit_excess
 from uturn_ocp.transcription.error import LIMIT_TOL
@@ -74,7 +73,7 @@ def test_every_bundled_free_speed_problem_verifies_on_its_default_mesh(name):
     for model, r in results.items():
         assert r.success, (name, model, r.status)
         assert r.refinement["kind"] == "placement" and r.refinement["converged"]
-        check = verify(r, problem)
+        check = uo.verify(r, problem)
         assert check.passed, (name, model, check.reason)
 
 
