@@ -70,7 +70,7 @@ def test_the_default_strategy_reaches_the_brute_force_best_on_every_design():
 @pytest.mark.slow
 @pytest.mark.parametrize("path", uo.bundled_problems(), ids=lambda p: p.stem)
 def test_bundled_problems_match_an_independent_ten_start_search(path):
-    """The default (two starts) is never beaten by the tool's full list of ten starts."""
+    """The default (three starts) is never beaten by the tool's full list of ten starts."""
     problem = uo.load_problem(path)
     default = uo.solve_models(problem)
     wide = uo.solve_models(problem, starts=strategies.MAX_STARTS)
@@ -80,16 +80,19 @@ def test_bundled_problems_match_an_independent_ten_start_search(path):
 
 @pytest.mark.slow
 def test_nvf_is_on_the_countersteer_branch_and_says_its_starts_disagreed():
-    """On NVF the circle start finds the gentle exit, the exit start the faster countersteer
-    exit (docs/validation.md §5): the result keeps the faster one and reports both."""
+    """On NVF the circle start finds the gentle exit; the faster countersteer exit comes from
+    the exit start for the bicycle and, with the steered front track's moment, from the free
+    exit's optimum for the four-wheel car (docs/validation.md §4): the result keeps the faster
+    one and reports all three."""
     results = uo.solve_models(uo.load_problem())
     for model, r in results.items():
         info = r.starts
-        assert info["count"] == 2 and info["best"] == "exit"
+        assert info["count"] == 3
+        assert info["best"] == {"bicycle": "exit", "four_wheel": "free_exit"}[model]
         assert info["distinct_optima"] == 2 and info["agreed"] is False
         found = {run["start"]: run["final_time"] for run in info["runs"]}
         assert r.final_time == pytest.approx(min(found.values()), rel=1e-12)
-        assert found["default"] > 1.01 * found["exit"]
+        assert found["default"] > 1.01 * found[info["best"]]
         chi = r.course_angle
         assert np.degrees(chi.max() - np.pi) > 1.0  # the course overshoots the exit heading
         assert r.trajectory["delta"].min() < -0.05   # and a countersteer brings it back

@@ -190,7 +190,7 @@ def _add_solve(sub) -> None:
                    help="adaptive mesh refinement (as transcription.refine: true)")
     s.add_argument("--starts", type=int, default=DEFAULT_STARTS, metavar="K",
                    help=f"solve from K start points and keep the best (default "
-                   f"{DEFAULT_STARTS}: the circle and the exit start; up to {MAX_STARTS})")
+                   f"{DEFAULT_STARTS}: the circle, the exit start and the free exit; up to {MAX_STARTS})")
     s.add_argument("--sensitivities", action="store_true",
                    help="derivatives of T, R_eff and W with respect to every design value, "
                    "from the KKT system of each solution (docs/sensitivities.md)")
@@ -280,7 +280,7 @@ def _add_sweep(sub) -> None:
     s.add_argument("--plot", action="store_true", help="write the sweep figures into --out")
     s.add_argument("--starts", type=int, default=DEFAULT_STARTS, metavar="K",
                    help=f"start points of the cold solve at every point (default "
-                   f"{DEFAULT_STARTS}: the circle and the exit start)")
+                   f"{DEFAULT_STARTS}: the circle, the exit start and the free exit)")
     s.add_argument("--strategy", choices=["best", "continuation"], default="best",
                    help="best: every point the best of a cold solve and warm starts from both "
                    "neighbours (default); continuation: a one-way warm chain (faster, can "

@@ -7,8 +7,8 @@ countersteer brings it back), and either can be the faster one (docs/validation.
 :func:`solve_starts` solves the same NLP from the first K of :data:`STARTS`, keeps the lowest
 objective and reports what each start found, the spread of T and R_eff, how many distinct
 optima there were and whether the starts agreed. The default strategy is its first
-DEFAULT_STARTS starts: the circle guess and the exit start (a portfolio of two structured
-starts, each of which misses on a different ~10 % of designs); :func:`better` compares two
+DEFAULT_STARTS starts: the circle guess, the exit start and the free exit's optimum (a
+portfolio of structured starts, each of which misses on some designs); :func:`better` compares two
 solutions of one problem solved in different scales (continuation).
 """
 from __future__ import annotations
@@ -49,8 +49,8 @@ def solve_robust(problem: Problem, model: str = "four_wheel", intervals: int | N
 
 # --- multistart ------------------------------------------------------------------------------
 
-STARTS = ("default", "exit", "other_objective", "compress_0.96", "radius_0.97",
-          "compress_0.93", "free_exit", "slow_ramp", "radius_1.05", "overshoot")
+STARTS = ("default", "exit", "free_exit", "other_objective", "compress_0.96", "radius_0.97",
+          "compress_0.93", "slow_ramp", "radius_1.05", "overshoot")
 """Start points, in the order they are tried (``starts=K`` uses the first K):
 
 - ``default``: the steady-state circle of docs/model.md §9;
@@ -69,8 +69,11 @@ STARTS = ("default", "exit", "other_objective", "compress_0.96", "radius_0.97",
 
 MAX_STARTS = len(STARTS)
 
-DEFAULT_STARTS = 2
-"""The default strategy: the first two of STARTS (the circle and the exit start)."""
+DEFAULT_STARTS = 3
+"""The default strategy: the first three of STARTS (the circle, the exit start and the free
+exit's optimum). On the NVF car the bicycle's best turn is found from the exit start only and,
+since the four-wheel model has the steered front track's moment, the four-wheel car's from the
+free exit only (2.5824 s against 2.6154 s from the other two; docs/validation.md §4)."""
 
 START_KIND = {"exit": "guided"}
 """The option set of a start's first attempt (the others: 'cold')."""
