@@ -41,7 +41,10 @@ def move(tr_from, solution: dict, tr_to, P_to: np.ndarray) -> dict:
     vector of ``tr_to``, the same model and manoeuvre): {w, lam_x, lam_g, P}, P being ``P_to``
     in the solution's variable scales (its multipliers are in those units)."""
     w, lam_x, lam_g = (np.asarray(solution[k], float) for k in ("w", "lam_x", "lam_g"))
-    P = tr_to.with_scales(P_to, solution["P"])
+    P = np.array(P_to, dtype=float)
+    scales = tr_from.values(solution["P"])
+    for name in tr_to.ocp.scale_names:  # by name: the two P layouts differ in the mesh
+        P[tr_to.P.slice(name)] = scales[name]
     poly = Polynomial.of(tr_from, w, solution["P"])
     w_new = tr_to.start_point(P, poly.start())
 
