@@ -13,7 +13,7 @@ def cli_here(capsys, monkeypatch):
     costs a second of interpreter start and imports each): ``run(*args, cwd=None)`` ->
     CompletedProcess with the exit code, stdout and stderr. The subprocess tests of
     test_cli.py keep the command as a user runs it."""
-    from cli_runs import run_cli
+    from helpers import run_cli
 
     def run(*args, cwd=None):
         if cwd is not None:

@@ -3,12 +3,7 @@
 import csv
 import json
 import os
-import signal
-import subprocess
-import sys
 import threading
-import time
-from pathlib import Path
 
 import pytest
 
@@ -16,7 +11,8 @@ import uturn_ocp as uo
 from uturn_ocp import studies
 from uturn_ocp.report import sweep_plots
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import run
+
 NVF = uo.load_problem()
 
 
@@ -87,12 +83,26 @@ def test_continuation_warm_starts_after_the_first_point():
 
 @pytest.mark.slow
 def test_warm_continuation_gives_the_cold_optimum():
-    """A warm chain and fresh cold solves agree (on a branch free of local optima)."""
+    """A one-way warm chain (``strategy="continuation"``, the circle start only) warm-starts
+    every point after the first, each in fewer IPOPT iterations than a cold solve of that
+    point from the same start, and lands where the cold solve does (on a branch free of local
+    optima)."""
     axis = studies.Axis.linspace("vehicle.mass", 320.0, 380.0, 3)
-    r = by_model(studies.run(NVF, [axis], ["four_wheel"]))["four_wheel"]
-    for mass, warm in zip(axis.values, r):
+    chain = studies.run(NVF, [axis], ["four_wheel"], strategy="continuation", starts=1)
+    assert not chain.failed, chain.failed
+    rows = sorted(chain.rows, key=lambda r: r["point"])
+    assert [r["attempts"] for r in rows] == ["cold", "warm", "warm"]
+    assert [r["source"] for r in rows] == ["cold:default", "up", "up"]
+    for mass, row in zip(axis.values, rows):
         cold = uo.solve(uo.override(NVF, {"vehicle.mass": mass}), "four_wheel")
-        assert warm == pytest.approx(cold.effective_radius, rel=1e-6)
+        assert cold.success and cold.attempts == ("cold",)
+        assert row["effective_radius"] == pytest.approx(cold.effective_radius, rel=1e-6)
+        # a warm start keeps its neighbour's scaling, which moves T by ~1e-6 (see below)
+        assert row["final_time"] == pytest.approx(cold.final_time, rel=1e-5)
+        if row["attempts"] == "warm":
+            assert row["iterations"] < cold.iterations, (mass, row["iterations"], cold.iterations)
+        else:  # the chain's first point is that very cold solve
+            assert row["iterations"] == cold.iterations
 
 
 @pytest.mark.slow
@@ -148,13 +158,8 @@ def test_two_axes_make_the_full_grid_each_point_validated():
 
 # --- the command line -----------------------------------------------------------------------
 
-def env():
-    return dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg", OMP_NUM_THREADS="1")
-
-
-def cli(*args):
-    return subprocess.run([sys.executable, "-m", "uturn_ocp", "sweep", *args],
-                          capture_output=True, text=True, env=env(), timeout=600)
+def cli(*args, **kwargs):
+    return run("sweep", *args, timeout=600, **kwargs)
 
 
 @pytest.mark.parametrize("args, words", [
@@ -195,45 +200,50 @@ def rows_without_timing(path):
     return sorted(rows, key=lambda r: (r["model"], int(r["point"])))
 
 
+CUT = ["--param", "vehicle.mass=300:450:4", "-N", "20"]
+"""The sweep that is interrupted and resumed: 4 points, both models, 8 rows."""
+
+
+@pytest.fixture(scope="module")
+def whole_sweep(tmp_path_factory):
+    """The rows of CUT run to the end, never interrupted (and its figure written)."""
+    out = tmp_path_factory.mktemp("whole")
+    proc = cli(*CUT, "--out", str(out), "--plot")
+    assert proc.returncode == 0, proc.stderr
+    assert (out / "sweep_radius.png").is_file()
+    return rows_without_timing(out / studies.CSV_NAME)
+
+
 @pytest.mark.slow
-def test_interrupted_then_resumed_sweep_equals_an_uninterrupted_one(tmp_path):
-    args = ["--param", "vehicle.mass=300:450:4"]
-    whole = cli(*args, "--out", str(tmp_path / "whole"), "--plot")
-    assert whole.returncode == 0, whole.stderr
-    assert (tmp_path / "whole" / "sweep_radius.png").stat().st_size > 10_000
-
+@pytest.mark.parametrize("after", [1, 3])
+def test_interrupted_then_resumed_sweep_equals_an_uninterrupted_one(tmp_path, after,
+                                                                    whole_sweep):
+    """Ctrl-C (SIGINT) after ``after`` of the 8 rows, sent by the sweep itself through its test
+    hook (``studies.run.INTERRUPT_AFTER``) so that it comes at that point on any machine:
+    exit 130, the finished rows kept, and ``--resume`` completes the rows of a sweep that was
+    never interrupted. After one row the up pass of both chains is still under way; after
+    three, the way back down."""
     out = tmp_path / "cut"
-    proc = subprocess.Popen([sys.executable, "-m", "uturn_ocp", "sweep", *args, "--out",
-                             str(out)], env=env(), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and proc.poll() is None:
-        if (out / studies.CSV_NAME).exists() and \
-                len((out / studies.CSV_NAME).read_text().splitlines()) >= 4:  # header + 3 rows
-            break
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
-    assert "--resume" in err
+    proc = cli(*CUT, "--out", str(out), extra_env={studies.INTERRUPT_AFTER: str(after)})
+    assert proc.returncode == 130, proc.stderr
+    assert "--resume" in proc.stderr
     kept = rows_without_timing(out / studies.CSV_NAME)
-    assert 3 <= len(kept) < 8
+    assert len(kept) == after
     summary = json.loads((out / studies.JSON_NAME).read_text())["summary"]
-    assert summary["interrupted"] is True
+    assert summary["interrupted"] is True and summary["solves_recorded"] == after
 
-    resumed = cli(*args, "--out", str(out), "--resume")
+    resumed = cli(*CUT, "--out", str(out), "--resume")  # the hook unset: to the end
     assert resumed.returncode == 0, resumed.stderr
-    assert rows_without_timing(out / studies.CSV_NAME) == rows_without_timing(
-        tmp_path / "whole" / studies.CSV_NAME)
+    assert rows_without_timing(out / studies.CSV_NAME) == whole_sweep
     summary = json.loads((out / studies.JSON_NAME).read_text())["summary"]
     assert summary["solves_recorded"] == 8 and summary["failed"] == 0
 
 
 @pytest.mark.slow
 def test_resume_refuses_another_sweep_definition(tmp_path):
-    assert cli("--param", "vehicle.mass=300:400:2", "--model", "bicycle",
+    assert cli("--param", "vehicle.mass=300:400:2", "--model", "bicycle", "-N", "10",
                "--out", str(tmp_path)).returncode == 0
-    proc = cli("--param", "vehicle.mass=300:420:2", "--model", "bicycle", "--out",
+    proc = cli("--param", "vehicle.mass=300:420:2", "--model", "bicycle", "-N", "10", "--out",
                str(tmp_path), "--resume")
     assert proc.returncode == 2 and "another sweep" in proc.stderr
 
@@ -244,9 +254,10 @@ def test_resume_refuses_another_sweep_definition(tmp_path):
 def test_process_pool_and_dask_cluster_give_the_serial_numbers(tmp_path):
     pytest.importorskip("distributed")
     axes = [studies.Axis.linspace("vehicle.mass", 350.0, 450.0, 4)]
-    serial = studies.run(NVF, axes, out=tmp_path / "serial", segments=1)
-    pool = studies.run(NVF, axes, out=tmp_path / "pool", workers=2)
-    dask = studies.run(NVF, axes, out=tmp_path / "dask", scheduler="local:2")
+    coarse = {"intervals": 20}  # the machinery is tested, not the mesh
+    serial = studies.run(NVF, axes, out=tmp_path / "serial", segments=1, **coarse)
+    pool = studies.run(NVF, axes, out=tmp_path / "pool", workers=2, **coarse)
+    dask = studies.run(NVF, axes, out=tmp_path / "dask", scheduler="local:2", **coarse)
     expected = rows_without_timing(tmp_path / "serial" / studies.CSV_NAME)
     assert len(expected) == 8
     assert rows_without_timing(tmp_path / "pool" / studies.CSV_NAME) == expected

@@ -16,10 +16,17 @@ Chains run on an executor (``executors``), one point of a chain in flight at a t
 worker's cached NLP build serves every point it is sent. Nothing is lost: each point's state is
 kept in ``warm/`` as it is solved, and its row is appended to ``sweep.csv`` when it is final
 (``store``), so ``resume=True`` continues exactly where the sweep stopped.
+
+A test hook makes an interruption happen at a known point: with the environment variable
+``UTURN_OCP_SWEEP_INTERRUPT_AFTER=k`` (:data:`INTERRUPT_AFTER`) the sweep sends itself SIGINT
+as soon as its k-th row is written, as if Ctrl-C came then, whatever the machine's speed
+(tests/test_sweep.py). Unset, nothing happens.
 """
 from __future__ import annotations
 
 import math
+import os
+import signal
 import sys
 import time
 from dataclasses import dataclass, field, replace
@@ -41,6 +48,24 @@ from .grid import Axis, chains, points
 
 STRATEGIES = ("best", "continuation")
 """How a sweep solves its points (the module docstring)."""
+
+INTERRUPT_AFTER = "UTURN_OCP_SWEEP_INTERRUPT_AFTER"
+"""Environment variable of the test hook: SIGINT to this process once this many rows are
+written (the module docstring)."""
+
+
+def _interrupt_after() -> int | None:
+    """The test hook's row count (None: unset)."""
+    value = os.environ.get(INTERRUPT_AFTER)
+    if value is None:
+        return None
+    try:
+        count = int(value)
+    except ValueError:
+        count = 0
+    if count < 1:
+        raise ArgumentError(INTERRUPT_AFTER, value, "must be an integer >= 1 (rows written)")
+    return count
 
 
 # --- solving one point (runs in a worker) -------------------------------------------------------
@@ -208,6 +233,7 @@ def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, p
     layouts = {m: Structure.of(grid[0].problem, m, intervals).parameter_layout()
                for m in models}
     folder = out / store.WARM_DIR if out is not None else None
+    interrupt_after = _interrupt_after()
     todo = []
     for m in models:
         for rng in chain_ranges:
@@ -256,6 +282,9 @@ def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, p
         if csv_file is not None:
             csv_file.append(row)
         chain.final.add(i)
+        written = len(result.rows) - len(done)
+        if written == interrupt_after:  # the test hook: Ctrl-C now (held until the row is whole)
+            os.kill(os.getpid(), signal.SIGINT)
 
     try:
         for chain in todo:

@@ -1,0 +1,49 @@
+"""What the tests share: the command line as a user runs it (a subprocess), the command line
+in this process (``cli.main``, for the fast tier: a subprocess costs a second of interpreter
+start and imports), and the bundled problems by name."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from uturn_ocp import cli
+from uturn_ocp.config import bundled_problems
+
+ROOT = Path(__file__).resolve().parents[1]
+"""The checkout (the subprocesses import the package from here)."""
+
+
+def env(**extra: str) -> dict:
+    """This process's environment for a subprocess of the package: the checkout on the path,
+    headless figures, one OpenMP thread, plus ``extra``."""
+    return dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg", OMP_NUM_THREADS="1",
+                **extra)
+
+
+def run(*args, cwd=None, timeout: float = 300, extra_env: dict | None = None):
+    """``python -m uturn_ocp ARGS`` in a fresh process: a CompletedProcess (exit code, stdout,
+    stderr). ``timeout`` [s] only stops a hung process (it is never what a test checks)."""
+    return subprocess.run([sys.executable, "-m", "uturn_ocp", *map(str, args)],
+                          capture_output=True, text=True, env=env(**(extra_env or {})),
+                          cwd=cwd or ROOT, timeout=timeout)
+
+
+def run_cli(args, capsys) -> tuple[int, str, str]:
+    """The command line in this process: (exit code, stdout, stderr)."""
+    try:
+        code = cli.main([str(a) for a in args])
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+BUNDLED: dict[str, Path] = {p.stem: p for p in bundled_problems()}
+"""The bundled problem files by name (``nvf``, ``nvf_hairpin``, ...)."""
+
+
+def bundled(name: str) -> Path:
+    """The bundled problem file ``name`` (its stem, e.g. ``nvf_dugoff_table``)."""
+    return BUNDLED[name]
