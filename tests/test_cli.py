@@ -1,10 +1,6 @@
 """The command line end to end, through a subprocess, as a user runs it."""
 import csv
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -12,14 +8,9 @@ import uturn_ocp as uo
 from uturn_ocp.analysis.results import METRICS
 from uturn_ocp.models import TyreModel, build
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import bundled, run
+
 FAST = ["-N", "20"]
-
-
-def run(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg", OMP_NUM_THREADS="1")
-    return subprocess.run([sys.executable, "-m", "uturn_ocp", *args], capture_output=True,
-                          text=True, env=env, cwd=cwd or ROOT, timeout=300)
 
 
 @pytest.mark.slow
@@ -75,7 +66,7 @@ def test_out_and_plot_write_json_csv_and_figures(tmp_path):
 
 @pytest.mark.slow
 def test_one_model_and_overrides(tmp_path):
-    proc = run("solve", str(ROOT / "problems" / "nvf_high_cg.yaml"), *FAST, "--model",
+    proc = run("solve", bundled("nvf_high_cg"), *FAST, "--model",
                "four_wheel", "--set", "vehicle.mass=380", "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)

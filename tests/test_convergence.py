@@ -10,7 +10,7 @@ import uturn_ocp as uo
 from uturn_ocp.analysis import convergence
 from uturn_ocp.report import convergence_table
 from uturn_ocp.transcription.collocation import coefficients
-from test_cli import run
+from helpers import run
 
 
 def lq_objective(N: int, degree: int, scheme: str, T: float = 1.0) -> float:

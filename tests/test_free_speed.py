@@ -11,15 +11,15 @@ import pytest
 
 import uturn_ocp as uo
 from uturn_ocp import cli
-from uturn_ocp.config import bundled_problems
 from uturn_ocp.models import G, TyreModel, registry
 from uturn_ocp.models.blocks import free_speed_loads
 from uturn_ocp.models.free_steady import steady_circle
 from uturn_ocp.models.road import geometry
 from uturn_ocp.ocp import manoeuvre
 
-PROBLEMS = {p.stem: p for p in bundled_problems()}
-HAIRPIN, SKIDPAD, ACCEL = (PROBLEMS[n] for n in ("nvf_hairpin", "nvf_skidpad",
+from helpers import bundled
+
+HAIRPIN, SKIDPAD, ACCEL = (bundled(n) for n in ("nvf_hairpin", "nvf_skidpad",
                                                   "nvf_acceleration"))
 FREE = registry.FREE_PAIR
 AERO = {"vehicle.aero.drag_area": 1.2, "vehicle.aero.lift_area": 3.0,
@@ -284,7 +284,7 @@ def test_solve_hairpin_from_the_command_line(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_the_tightest_fs_hairpin_is_steer_limited_and_says_so(capsys):
-    assert cli.main(["solve", str(PROBLEMS["nvf_min_hairpin"]), "--json"]) == 0
+    assert cli.main(["solve", str(bundled("nvf_min_hairpin")), "--json"]) == 0
     import json
     data = json.loads(capsys.readouterr().out)
     for name in FREE:

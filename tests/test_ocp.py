@@ -8,9 +8,11 @@ import uturn_ocp as uo
 from uturn_ocp.models import WHEELS
 from uturn_ocp.solve import nlp
 
+from helpers import BUNDLED
+
 NVF = uo.load_problem()
-BUNDLED = {p.stem: problem for p in uo.bundled_problems()
-           if (problem := uo.load_problem(p)).manoeuvre.type == "uturn"}
+UTURNS = {name: problem for name, path in BUNDLED.items()
+          if (problem := uo.load_problem(path)).manoeuvre.type == "uturn"}
 """The bundled U-turn problems (the free-speed ones are tests/test_free_speed.py's)."""
 SLIP_LIMIT = NVF.tyre.law.alpha_peak  # the magic formula's stable side
 
@@ -21,9 +23,9 @@ def nvf_results():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", sorted(BUNDLED))
+@pytest.mark.parametrize("name", sorted(UTURNS))
 def test_four_wheel_turns_wider_than_bicycle_and_near_steady_state(name):
-    results = uo.solve_models(BUNDLED[name])
+    results = uo.solve_models(UTURNS[name])
     for r in results.values():
         assert r.success, (r.model, r.status)
         # a transient entry and exit can only widen the steady-state half circle ...

@@ -18,7 +18,7 @@ import pytest
 import uturn_ocp as uo
 from uturn_ocp.analysis import convergence
 from uturn_ocp.solve import strategies
-from test_cli import run
+from helpers import run
 
 ROOT = Path(__file__).resolve().parents[1]
 TABLE = ROOT / "tests" / "data" / "brute_force_family.csv"

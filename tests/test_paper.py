@@ -1,36 +1,27 @@
-"""The paper reproduced: its arithmetic, and the same fixed input on both models."""
-import importlib.util
+"""The paper reproduced: its arithmetic, and the same fixed input on both models
+(``analysis.paper``), and the script that writes them (``scripts/reproduce_paper.py``, run as
+docs/paper.md says, never imported)."""
 import json
-import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import uturn_ocp as uo
+from uturn_ocp.analysis import paper
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import ROOT, bundled, env
+
 SCRIPT = ROOT / "scripts" / "reproduce_paper.py"
 NVF = uo.load_problem()
 
 
-def _script():
-    spec = importlib.util.spec_from_file_location("reproduce_paper", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-paper = _script()
-
-
 @pytest.mark.slow
 def test_script_runs_headless_and_reproduces_the_weight_transfer(tmp_path):
-    env = dict(os.environ, MPLBACKEND="Agg", OMP_NUM_THREADS="1")
-    env.pop("DISPLAY", None)
-    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path)], env=env,
+    headless = env()
+    headless.pop("DISPLAY", None)
+    proc = subprocess.run([sys.executable, str(SCRIPT), "--out", str(tmp_path)], env=headless,
                           capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     for name in ("fixed_input.png", "optimal_turns.png"):
@@ -90,7 +81,7 @@ def test_same_small_input_the_models_agree():
 def test_dugoff_linear_range_is_blind_to_load_transfer():
     """Dugoff's linear range has C_alpha proportional to F_z, so an axle's force does not
     depend on how its load is shared: both models give the same path to integrator accuracy."""
-    dugoff = uo.load_problem(ROOT / "problems" / "nvf_dugoff_table.yaml")
+    dugoff = uo.load_problem(bundled("nvf_dugoff_table"))
     sims = paper.fixed_input(dugoff, 0.05, duration=2.0)
     b, f = sims["bicycle"], sims["four_wheel"]
     assert np.abs(f["Fz_fr"] - f["Fz_fl"]).max() > 100  # the load does move ...

@@ -1,7 +1,6 @@
 """Non-uniform meshes and adaptive refinement: the mesh is an NLP parameter, the error
 estimate measures the dynamics between the collocation points, refinement drives it down."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,9 +11,8 @@ from uturn_ocp.config import ProblemError
 from uturn_ocp.solve import nlp, refinement, strategies
 from uturn_ocp.transcription import Polynomial, defects, error_estimate, limit_excess
 from uturn_ocp.transcription.error import LIMIT_TOL
-from test_cli import run
+from helpers import bundled, run
 
-ROOT = Path(__file__).resolve().parents[1]
 NVF = uo.override(uo.load_problem(), {"transcription.degree": 3,
                                       "transcription.grading": 0.0})
 """Refinement is measured from a uniform degree-3 mesh (the bundled default is graded)."""
@@ -135,7 +133,7 @@ def test_limit_excess_sees_between_the_points_what_the_reintegration_sees():
     friction ellipse is kept (to the NLP's tolerance), between them the polynomial's states,
     with the algebraics the dynamics give, exceed it in the interval where the independent
     re-integration (IDAS) finds its largest excess, and by a similar amount."""
-    problem = uo.load_problem(ROOT / "problems" / "nvf_hairpin.yaml")
+    problem = uo.load_problem(bundled("nvf_hairpin"))
     r = nlp.solve(problem, "four_wheel_free")
     tr = r.transcription
     at_points = limit_excess(tr, r.w, r.P, tr.colloc.tau[1:])

@@ -11,10 +11,9 @@ from uturn_ocp.analysis import sensitivity
 from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
 
-from cli_runs import run_cli
+from helpers import bundled, run_cli
 
 N = 20
-PROBLEMS = {p.stem: p for p in uo.bundled_problems()}
 LOAD_TRANSFER_KEYS = ("vehicle.cg_height", "vehicle.track_front", "vehicle.track_rear",
                       "vehicle.load_transfer_front")
 
@@ -119,7 +118,7 @@ def test_a_table_value_has_its_own_derivative():
     Scaling the whole table by (1 + eps) is the sum of the entries' effects: checked against
     central differences of full solves with the table scaled, and more grip everywhere makes
     the turn tighter."""
-    problem = uo.load_problem(PROBLEMS["nvf_dugoff_table"], {"solver.tol": 1e-12})
+    problem = uo.load_problem(bundled("nvf_dugoff_table"), {"solver.tol": 1e-12})
     solution, s = derivatives_of(problem, "four_wheel")
     table = [k for k in s.entries if k.startswith("tyre.grip.fy_max[")]
     fy = list(problem.tyre.grip.fy_max)
@@ -146,7 +145,7 @@ def test_rows_held_inside_the_relaxed_bounds_are_not_taken_as_exact_equalities()
     sigma (condensed, or as rows with compliance 1/sigma), and the derivatives match central
     differences of full solves to 1e-4 (from the original bound they were 0.1-0.8 % off; as
     exact equalities above sigma = 1e6 the smallest, fy_max[1], was 1e-3 off)."""
-    problem = uo.load_problem(PROBLEMS["nvf_dugoff_table"], {"solver.tol": 1e-12})
+    problem = uo.load_problem(bundled("nvf_dugoff_table"), {"solver.tol": 1e-12})
     solution, s = derivatives_of(problem, "bicycle", intervals=None)
     for key in ("manoeuvre.speed", "vehicle.mass", "vehicle.weight_front",
                 "tyre.grip.fy_max[1]", "tyre.grip.fy_max[2]"):
@@ -243,7 +242,7 @@ def test_free_speed_time_derivatives_match_finite_differences(name):
     each design on its own mesh (the hairpin's nodes follow the arc's ends, so a straight's
     length moves them), to 1e-4; on the hairpin, with longitudinal transfer, the bicycle
     sees h too."""
-    problem = uo.load_problem(PROBLEMS[name])
+    problem = uo.load_problem(bundled(name))
     for model in ("bicycle_free", "four_wheel_free"):
         solution = strategies.solve_starts(problem, model)
         s = sensitivity.of(solution)
@@ -272,7 +271,7 @@ def test_a_value_that_makes_the_mesh_jump_has_no_derivative():
     """On the FS-rules hairpin the straights' lengths move a whole interval between road
     pieces within the step (integer interval counts): T jumps there, so those entries are
     null with a note instead of a number, and the other entries are unaffected."""
-    problem = uo.load_problem(PROBLEMS["nvf_min_hairpin"])
+    problem = uo.load_problem(bundled("nvf_min_hairpin"))
     s = sensitivity.of(strategies.solve_starts(problem, "bicycle_free"))
     for key in ("road.entry_length", "road.exit_length"):
         entry = s.entries[key]

@@ -14,6 +14,8 @@ import uturn_ocp as uo
 from uturn_ocp.solve import compiled, nlp, precompile
 from uturn_ocp.transcription import Structure, derivatives
 
+from helpers import bundled
+
 
 def _loop_nlp(tr):
     """The NLP's constraints and objective built interval by interval, collocation point by
@@ -82,8 +84,7 @@ def test_merged_subexpressions_change_the_operations_not_the_nlp(name):
     the rows, values, Jacobian and Lagrangian Hessian of the unmerged one (to rounding), with
     fewer operations; the U-turn is built unmerged."""
     import dataclasses
-    from uturn_ocp.config import bundled_problems
-    problem = uo.load_problem({p.stem: p for p in bundled_problems()}[name])
+    problem = uo.load_problem(bundled(name))
     structure = Structure.of(problem, "four_wheel_free", 6)
     merged = structure.build()
     assert merged.ocp.merge_subexpressions
@@ -123,8 +124,7 @@ def test_the_assembled_derivatives_are_the_symbolic_ones(name, model, settings):
     random objective factor and multipliers; the NLP handed to nlpsol has the same f and g.
     The cases cover a free horizon, Legendre, a path constraint, globals and a fixed
     horizon with merged subexpressions."""
-    from uturn_ocp.config import bundled_problems
-    path = {p.stem: p for p in bundled_problems()}[name]
+    path = bundled(name)
     problem = uo.override(uo.load_problem(path), settings)
     tr = Structure.of(problem, model, 6).build()
     nlp, functions = derivatives.for_ipopt(tr)
@@ -184,8 +184,7 @@ def test_the_jacobian_pattern_orders_the_stacked_nonzeros_by_column():
 def test_the_assembled_solver_reaches_the_symbolic_solvers_point(name, model):
     """IPOPT on the assembled derivatives takes the iterations of IPOPT on nlpsol's own
     symbolic derivatives, to the same point (1e-10), from the default start, N = 40."""
-    from uturn_ocp.config import bundled_problems
-    problem = uo.load_problem({p.stem: p for p in bundled_problems()}[name])
+    problem = uo.load_problem(bundled(name))
     tr = Structure.of(problem, model).build()
     options = nlp.ipopt_options(problem.solver, "cold", "free" if "free" in model else "constant")
     plain = ca.nlpsol("plain", "ipopt", tr.nlp, options)

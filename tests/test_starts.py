@@ -6,7 +6,7 @@ import pytest
 import uturn_ocp as uo
 from uturn_ocp.analysis import result_of
 from uturn_ocp.solve import nlp, strategies
-from test_cli import run
+from helpers import run
 
 NVF = uo.load_problem()
 

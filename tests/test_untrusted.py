@@ -22,7 +22,7 @@ from uturn_ocp import cli, config
 from uturn_ocp.config import ProblemError
 from uturn_ocp.studies import CSV_NAME, JSON_NAME
 
-from cli_runs import run_cli
+from helpers import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 NVF = ROOT / "problems" / "nvf.yaml"

@@ -1,10 +1,6 @@
 """Independent re-integration (verify.py): physics of the check, not stored numbers."""
 import json
-import os
-import subprocess
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,7 +10,7 @@ from uturn_ocp.analysis import verify
 from uturn_ocp.models import TyreModel, build
 from uturn_ocp.output import jsonable
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import run
 NVF = uo.load_problem()
 DEFAULT = NVF.transcription.intervals
 COARSE, FINE = 5, 2 * DEFAULT
@@ -119,25 +115,19 @@ def test_a_failed_solve_is_not_verified_not_an_exception(solved):
     json.dumps(d, allow_nan=False)
 
 
-def run(*args):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg", OMP_NUM_THREADS="1")
-    return subprocess.run([sys.executable, "-m", "uturn_ocp", "solve", *args],
-                          capture_output=True, text=True, env=env, cwd=ROOT, timeout=300)
-
-
 @pytest.mark.slow
 def test_cli_verify_json_and_exit_codes():
-    ok = run("--verify", "--json")  # the default mesh
+    ok = run("solve", "--verify", "--json")  # the default mesh
     assert ok.returncode == 0, ok.stderr
     data = json.loads(ok.stdout)
     for m in ("bicycle", "four_wheel"):
         v = data["results"][m]["verification"]
         assert v["passed"] is True and v["max_position_deviation"] < 0.01
-    coarse = run("-N", "5", "--model", "four_wheel", "--verify")
+    coarse = run("solve", "-N", "5", "--model", "four_wheel", "--verify")
     assert coarse.returncode == 1
     assert "verification failed" in coarse.stderr and "Traceback" not in coarse.stderr
     assert "verification" in coarse.stdout and "failed" in coarse.stdout
-    bad = run("--verify", "--verify-tol", "0")
+    bad = run("solve", "--verify", "--verify-tol", "0")
     assert bad.returncode == 2 and "--verify-tol" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
 
