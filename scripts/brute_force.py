@@ -3,9 +3,9 @@ perturbed NVF designs, against the tool's default strategy.
 
     OMP_NUM_THREADS=1 python scripts/brute_force.py [--designs 20] [--seed 9] [--out FILE.csv]
 
-For each design (``family``: design 0 is NVF itself; the others perturb all eleven keys of
-``RANGES`` at once, uniformly) and each model, the default NLP (the problem's own mesh) is
-solved from at least 30 varied starts, each with the retries of ``solve_robust``:
+For each design (``uturn_ocp.studies.designs.family``: design 0 is NVF itself; the others
+perturb all eleven keys of its ``RANGES`` at once, uniformly) and each model, the default NLP
+(the problem's own mesh) is solved from at least 30 varied starts, each with the retries of ``solve_robust``:
 
   circle_k    the circle guess at a random 0.85-1.15 times the steady radius, the steer
               ramped at 0.4-1 times the rate limit, 0-8 deg of extra heading, the time axis
@@ -46,40 +46,11 @@ import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.analysis import verify  # noqa: E402
 from uturn_ocp.ocp import Start  # noqa: E402
 from uturn_ocp.solve import nlp, strategies  # noqa: E402
+from uturn_ocp.studies.designs import family  # noqa: E402
 
-RANGES = {
-    "vehicle.mass": (330.0, 480.0),
-    "vehicle.cg_height": (0.24, 0.40),
-    "vehicle.weight_front": (0.38, 0.50),
-    "vehicle.track_front": (1.10, 1.30),
-    "vehicle.track_rear": (1.08, 1.28),
-    "vehicle.yaw_inertia": (80.0, 140.0),
-    "manoeuvre.speed": (8.0, 13.0),
-    "tyre.grip.mu_nom": (1.35, 1.80),
-    "tyre.grip.k_mu": (-0.30, -0.10),
-    "vehicle.max_steer": (0.38, 0.55),
-    "vehicle.max_steer_rate": (1.5, 3.0),
-}
-"""Design key -> (low, high) [SI]: ranges an FS car can have."""
 MODELS = ("bicycle", "four_wheel")
 WITHIN = 5e-4
 """Two final times are the same optimum within this relative gap [-] (0.05 %)."""
-
-
-def family(n: int = 20, seed: int = 9) -> list[tuple[str, dict]]:
-    """``n`` seeded designs (name, overrides); design 0 is NVF. A draw the loader refuses is
-    drawn again."""
-    rng = np.random.default_rng(seed)
-    base = uo.load_problem()
-    out = [("d00_nvf", {})]
-    while len(out) < n:
-        changes = {k: float(np.round(rng.uniform(*r), 4)) for k, r in RANGES.items()}
-        try:
-            uo.override(base, changes)
-        except uo.ProblemError:
-            continue
-        out.append((f"d{len(out):02d}", changes))
-    return out
 
 
 # --- start points -------------------------------------------------------------------------
@@ -236,7 +207,7 @@ def main(argv=None) -> int:
     rows = []
     print(f"{'design':<9}{'model':<12}{'best T':>10}{'start':>16}{'within':>8}"
           f"{'default T':>11}{'gap %':>8}{'wall s':>8}")
-    for n, (name, changes) in enumerate(family(args.designs, args.seed)):
+    for n, (name, changes) in enumerate(family(uo.load_problem(), args.designs, args.seed)):
         problem = uo.override(base, changes) if changes else base
         for model in MODELS:
             began = time.perf_counter()

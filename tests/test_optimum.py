@@ -1,16 +1,15 @@
 """The default strategy lands on the best known optimum, says whether its starts agreed, and
 a sweep and a convergence study follow the best branch.
 
-The reference for the seeded family is an independent brute-force search (``scripts/
-brute_force.py``: 48 starts per design and model, 34 of them random) whose table is
-``tests/data/brute_force_family.csv``; regenerate it with that script when the NLP changes.
+The reference for the seeded family (``studies.designs.family``) is an independent
+brute-force search (``scripts/brute_force.py``: 48 starts per design and model, 34 of them
+random) whose table is ``tests/data/brute_force_family.csv``; regenerate it with that script
+when the NLP changes.
 """
 from __future__ import annotations
 
 import csv
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,19 +17,15 @@ import pytest
 import uturn_ocp as uo
 from uturn_ocp.analysis import convergence
 from uturn_ocp.solve import strategies
-from helpers import run
+from uturn_ocp.studies.designs import family
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import ROOT, run
+
 TABLE = ROOT / "tests" / "data" / "brute_force_family.csv"
 GAP = 5e-4
 """The default strategy must reach the best known T within 0.05 %."""
-
-
-def _script():
-    spec = importlib.util.spec_from_file_location("brute_force", ROOT / "scripts" / "brute_force.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+FAMILY = family(uo.load_problem(), 20, 9)
+"""The designs of the table (the script's defaults)."""
 
 
 def _table() -> list[dict]:
@@ -42,10 +37,9 @@ def test_the_table_is_the_scripts_family():
     """The reference table holds every design of the script's seeded family, both models,
     with at least 30 starts solved for each."""
     rows = _table()
-    family = _script().family(20, 9)
-    assert len(family) >= 20 and len(rows) == 2 * len(family)
+    assert len(FAMILY) >= 20 and len(rows) == 2 * len(FAMILY)
     by_name = {(r["design"], r["model"]): r for r in rows}
-    for name, changes in family:
+    for name, changes in FAMILY:
         for model in ("bicycle", "four_wheel"):
             row = by_name[name, model]
             assert json.loads(row["overrides"]) == changes
@@ -53,18 +47,17 @@ def test_the_table_is_the_scripts_family():
 
 
 @pytest.mark.slow
-def test_the_default_strategy_reaches_the_brute_force_best_on_every_design():
+@pytest.mark.parametrize("name, changes", FAMILY, ids=[name for name, _ in FAMILY])
+def test_the_default_strategy_reaches_the_brute_force_best_on_every_design(name, changes):
+    """One design a test (so parallel workers share them out)."""
     base = uo.load_problem()
-    rows = {(r["design"], r["model"]): float(r["best_T"]) for r in _table()}
-    misses = []
-    for name, changes in _script().family(20, 9):
-        problem = uo.override(base, changes) if changes else base
-        for model, r in uo.solve_models(problem).items():
-            assert r.success, (name, model, r.status)
-            best = rows[name, model]
-            if r.final_time > best * (1 + GAP):
-                misses.append((name, model, r.final_time, best))
-    assert not misses, misses
+    best = {r["model"]: float(r["best_T"]) for r in _table() if r["design"] == name}
+    problem = uo.override(base, changes) if changes else base
+    results = uo.solve_models(problem)
+    assert set(results) == set(best)
+    for model, r in results.items():
+        assert r.success, (model, r.status)
+        assert r.final_time <= best[model] * (1 + GAP), (model, r.final_time, best[model])
 
 
 @pytest.mark.slow
