@@ -22,12 +22,20 @@ def env(**extra: str) -> dict:
                 **extra)
 
 
-def run(*args, cwd=None, timeout: float = 300, extra_env: dict | None = None):
+def run(*args, cwd=None, timeout: float = 300, extra_env: dict | None = None,
+        cpu_seconds: int | None = None):
     """``python -m uturn_ocp ARGS`` in a fresh process: a CompletedProcess (exit code, stdout,
-    stderr). ``timeout`` [s] only stops a hung process (it is never what a test checks)."""
+    stderr). ``timeout`` [s] only stops a hung process (it is never what a test checks).
+    ``cpu_seconds``: the process is killed (SIGXCPU, a negative exit code) once it has used
+    that much CPU time, a bound on its work that other load on the machine does not move."""
+    def limit():
+        import resource
+        resource.setrlimit(resource.RLIMIT_CPU, (cpu_seconds, cpu_seconds))
+
     return subprocess.run([sys.executable, "-m", "uturn_ocp", *map(str, args)],
                           capture_output=True, text=True, env=env(**(extra_env or {})),
-                          cwd=cwd or ROOT, timeout=timeout)
+                          cwd=cwd or ROOT, timeout=timeout,
+                          preexec_fn=limit if cpu_seconds is not None else None)
 
 
 def run_cli(args, capsys) -> tuple[int, str, str]:

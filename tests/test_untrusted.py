@@ -11,7 +11,6 @@ import json
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -20,13 +19,13 @@ import yaml
 import uturn_ocp as uo
 from uturn_ocp import cli, config
 from uturn_ocp.config import ProblemError
+from uturn_ocp.solve import nlp
 from uturn_ocp.studies import CSV_NAME, JSON_NAME
 
-from helpers import run_cli
+from helpers import ROOT, bundled, env, run, run_cli
 
-ROOT = Path(__file__).resolve().parents[1]
-NVF = ROOT / "problems" / "nvf.yaml"
-TABLE = ROOT / "problems" / "nvf_dugoff_table.yaml"
+NVF = bundled("nvf")
+TABLE = bundled("nvf_dugoff_table")
 
 
 def nvf_text(**sections) -> str:
@@ -136,14 +135,30 @@ CASES = [
 ]
 
 
+@pytest.fixture
+def no_nlp(monkeypatch):
+    """Building or solving an NLP in this process (or a process forked from it) fails the
+    test: the calls are counted and raise. Yields the list of calls."""
+    calls = []
+
+    def refuse(name):
+        def called(*args, **kwargs):
+            calls.append(name)
+            raise AssertionError(f"nlp.{name} was called: the input was not rejected up front")
+        return called
+
+    for name in ("transcription", "built", "solve"):
+        monkeypatch.setattr(nlp, name, refuse(name))
+    return calls
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
-def test_bad_input_is_one_line_and_changes_nothing(case, tmp_path, capsys):
+def test_bad_input_is_one_line_and_changes_nothing(case, tmp_path, capsys, no_nlp):
     name, setup, code, words = case
     work = tmp_path / "work"
     work.mkdir()
     args = setup(work)
     before = snapshot(work)
-    began = time.perf_counter()
     got, out, err = run_cli(args, capsys)
     assert got == code, (got, err)
     lines = err.strip().splitlines()
@@ -152,26 +167,23 @@ def test_bad_input_is_one_line_and_changes_nothing(case, tmp_path, capsys):
     for word in words:
         assert word in lines[0], (word, lines[0])
     assert snapshot(work) == before  # nothing changed, nothing left behind
-    assert time.perf_counter() - began < 20, "rejected up front, not after a long solve"
+    assert no_nlp == [], "rejected up front: no NLP built, nothing solved"
 
 
 def test_alias_bomb_is_refused_at_once_in_a_fresh_process(tmp_path):
+    """At once: within 20 CPU-seconds (the interpreter and its imports take 1-3); walking the
+    9^9 = 387 million leaves of the expanded document would take far longer, and the limit
+    kills the process (a negative exit code)."""
     path = write(tmp_path, "bomb.yaml", ALIAS_BOMB)
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    began = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "uturn_ocp", "solve", str(path)],
-                          capture_output=True, text=True, env=env, timeout=60)
-    assert proc.returncode == 2 and "aliases" in proc.stderr
+    proc = run("solve", path, cwd=tmp_path, timeout=600, cpu_seconds=20)
+    assert proc.returncode == 2 and "aliases" in proc.stderr, (proc.returncode, proc.stderr)
     assert len(proc.stderr.strip().splitlines()) == 1
-    assert time.perf_counter() - began < 15
 
 
 def test_output_file_option_cannot_touch_a_file_in_a_fresh_process(tmp_path):
     victim = _victim(tmp_path)
     problem = write(tmp_path, "p.yaml", nvf_text(solver={"ipopt": {"output_file": str(victim)}}))
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, "-m", "uturn_ocp", "solve", str(problem)],
-                          capture_output=True, text=True, env=env, timeout=60)
+    proc = run("solve", problem, cwd=tmp_path)
     assert proc.returncode == 2 and "output_file" in proc.stderr
     assert victim.read_text() == "do not empty me\n"
 
@@ -299,9 +311,8 @@ def test_an_unguarded_sweep_script_fails_loudly(tmp_path):
                    "problem = uo.load_problem()\n"
                    "uo.run_sweep(problem, [uo.Axis.linspace('vehicle.mass', 350, 450, 3)],\n"
                    "             out='sweeps/mass', workers=2, intervals=10)\n")
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
-                          env=env, cwd=tmp_path, timeout=300)
+                          env=env(), cwd=tmp_path, timeout=300)
     assert proc.returncode != 0
     assert "worker processes could not start" in proc.stderr
     assert "__name__ == '__main__'" in proc.stderr
