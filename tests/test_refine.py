@@ -80,13 +80,31 @@ def test_defect_vanishes_at_collocation_points_not_between(coarse):
 
 @pytest.mark.slow
 def test_interpolated_solution_is_a_start_close_to_the_finer_optimum(coarse):
+    """The N = 20 solution's polynomial, put on the N = 40 mesh, is within 20 % (relative
+    2-norm of the NLP's scaled variables; measured 16 %) of the N = 40 optimum IPOPT reaches
+    from it, less than half as far as the default circle start is from that optimum
+    (measured 38 %), so IPOPT needs fewer iterations from it than from the circle."""
     r, tr = coarse
     poly = Polynomial.of(tr, r.warm["w"], r.warm["P"])
     t = r.trajectory["t"]
     states = np.column_stack([r.trajectory[k] for k in ("x", "y", "psi", "beta", "r", "delta")])
     np.testing.assert_allclose(poly.state(t), states, atol=1e-10)
     fine = uo.solve(NVF, "bicycle", 40, start=poly.start())
-    assert fine.success
+    cold = uo.solve(NVF, "bicycle", 40)
+    assert fine.success and cold.success
+    tr_fine = nlp.transcription(NVF, "bicycle", 40)
+    _, guess, P = nlp.parameters(NVF, tr_fine)
+    np.testing.assert_array_equal(P, fine.warm["P"])  # the starts are in the optimum's scaling
+
+    def distance(start):
+        w0 = np.asarray(tr_fine.start_point(P, start)).ravel()
+        return np.linalg.norm(w0 - fine.warm["w"]) / np.linalg.norm(fine.warm["w"])
+
+    interpolated = distance(poly.start())
+    circle = distance(tr_fine.ocp.manoeuvre.start(NVF, guess))
+    assert interpolated < 0.2, interpolated
+    assert interpolated < 0.5 * circle, (interpolated, circle)
+    assert fine.iterations < cold.iterations, (fine.iterations, cold.iterations)
 
 
 @pytest.mark.slow
