@@ -8,6 +8,7 @@ import pytest
 
 import uturn_ocp as uo
 from uturn_ocp.analysis import convergence
+from uturn_ocp.models import steady_state
 from uturn_ocp.report import convergence_table
 from uturn_ocp.transcription.collocation import coefficients
 from helpers import run
@@ -97,11 +98,15 @@ def test_convergence_command_runs_and_reports_consistent_orders(tmp_path):
     levels = study["levels"]
     assert [level["intervals"] for level in levels] == [15, 30, 60]
     assert all(level["success"] for level in levels)
+    # the bicycle's steady-state limit a_y,ss in closed form (no load transfer, cos delta -> 1)
+    problem = uo.load_problem()
+    V = problem.manoeuvre.speed
+    ay_ss = steady_state.closed_form(problem, transfer=False).ay
     for level in levels:
-        # a 180 deg course change at the steady-state limit a_y,ss takes pi V / a_y,ss at
-        # least; the transient peak a_y exceeds a_y,ss by well under 1 %
-        assert level["final_time"] >= math.pi * 10.0 / (1.5724 * 9.81) * 0.99
-        assert level["effective_radius"] >= 6.4828 * (1 - 1e-3)
+        # a 180 deg course change at a_y,ss takes pi V / a_y,ss at least; the transient peak
+        # a_y exceeds a_y,ss by well under 1 %, and no turn is tighter than V^2 / a_y,ss
+        assert level["final_time"] >= math.pi * V / ay_ss * 0.99
+        assert level["effective_radius"] >= V ** 2 / ay_ss * (1 - 1e-3)
     # the order printed is the one the three levels show, and it is a convergence order: the
     # successive differences shrink by 2^p, so the Richardson limit lies beyond the finest
     # level, on the side the sequence moves to, and closer to it than the last step
