@@ -23,3 +23,15 @@ def cli_here(capsys, monkeypatch):
         return subprocess.CompletedProcess(["uturn_ocp", *map(str, args)], code, out, err)
 
     return run
+
+
+def pytest_collection_modifyitems(config, items):
+    """Parallel workers (pytest-xdist, ``--dist loadgroup``): the tests of a module that share
+    a module-scoped fixture (a solve, a sweep) form one group and run on one worker, so each
+    such fixture is computed once; every other test goes to whichever worker is free."""
+    for item in items:
+        defs = getattr(item, "_fixtureinfo", None)
+        shared = [name for name, fixturedefs in (defs.name2fixturedefs.items() if defs else ())
+                  if fixturedefs and fixturedefs[-1].scope == "module"]
+        if shared:
+            item.add_marker(pytest.mark.xdist_group(item.module.__name__))

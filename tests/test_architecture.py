@@ -228,3 +228,14 @@ def test_the_uturn_structure_is_a_cache_key():
     assert nlp.transcription(problem, "bicycle", 10) is nlp.transcription(problem, "bicycle", 10)
     assert nlp.transcription(width, "bicycle", 10) is not nlp.transcription(problem, "bicycle", 10)
     assert "W" in nlp.transcription(width, "bicycle", 10).index
+
+
+def test_ci_runs_the_readme_test_command_verbatim():
+    """The second Quick start command of the README (install and run the tests) is the line
+    .ci/run runs, character for character."""
+    import re
+    from helpers import ROOT
+    quick = (ROOT / "README.md").read_text().split("## Quick start", 1)[1].split("\n## ", 1)[0]
+    commands = re.findall(r"```sh\n(.*?)\n```", quick, re.S)
+    assert len(commands) == 2 and "pytest" in commands[1], commands
+    assert commands[1] in (ROOT / ".ci" / "run").read_text().splitlines()

@@ -1,4 +1,5 @@
-"""The command line end to end, through a subprocess, as a user runs it."""
+"""The command line end to end, through a subprocess, as a user runs it (the bad-input cases
+of the fast tier in this process, ``cli_here``)."""
 import csv
 import json
 
@@ -82,8 +83,8 @@ def test_solver_failure_exits_1_with_the_ipopt_status():
     assert "Maximum_Iterations_Exceeded" in proc.stdout  # the table still shows what was found
 
 
-def test_plot_without_out_is_bad_input():
-    proc = run("solve", "--plot")
+def test_plot_without_out_is_bad_input(cli_here):
+    proc = cli_here("solve", "--plot")
     assert proc.returncode == 2 and "--out" in proc.stderr
 
 
@@ -111,7 +112,7 @@ def test_models_side_by_side_give_the_results_one_after_the_other_does():
     assert [k for k in a if a[k] != b[k] and a[k] == a[k]] == []  # nan != nan aside
 
 
-def test_bad_jobs_is_one_line_exit_2():
-    proc = run("solve", "--jobs", "0")
+def test_bad_jobs_is_one_line_exit_2(cli_here):
+    proc = cli_here("solve", "--jobs", "0")
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--jobs" in proc.stderr, proc.stderr

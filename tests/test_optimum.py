@@ -19,7 +19,7 @@ from uturn_ocp.analysis import convergence
 from uturn_ocp.solve import strategies
 from uturn_ocp.studies.designs import family
 
-from helpers import ROOT, run
+from helpers import BUNDLED, ROOT, run
 
 TABLE = ROOT / "tests" / "data" / "brute_force_family.csv"
 GAP = 5e-4
@@ -60,14 +60,21 @@ def test_the_default_strategy_reaches_the_brute_force_best_on_every_design(name,
         assert r.final_time <= best[model] * (1 + GAP), (model, r.final_time, best[model])
 
 
+UTURNS = [name for name, path in BUNDLED.items()
+          if uo.load_problem(path).manoeuvre.type == "uturn"]
+"""The bundled U-turns: a free-speed manoeuvre has its default start only
+(``strategies.starts_of``), so its ten-start search would be its default solve again."""
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("path", uo.bundled_problems(), ids=lambda p: p.stem)
-def test_bundled_problems_match_an_independent_ten_start_search(path):
+@pytest.mark.parametrize("name", UTURNS)
+def test_bundled_problems_match_an_independent_ten_start_search(name):
     """The default (two starts) is never beaten by the tool's full list of ten starts."""
-    problem = uo.load_problem(path)
+    problem = uo.load_problem(BUNDLED[name])
     default = uo.solve_models(problem)
     wide = uo.solve_models(problem, starts=strategies.MAX_STARTS)
     for model in default:
+        assert wide[model].starts["count"] == strategies.MAX_STARTS
         assert default[model].final_time <= wide[model].final_time * (1 + GAP), model
 
 

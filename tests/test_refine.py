@@ -146,6 +146,7 @@ def test_split_cuts_intervals_over_a_limit_between_the_points():
                             excess=np.full(4, 9e-4)).size == 4
 
 
+@pytest.mark.slow
 def test_limit_excess_sees_between_the_points_what_the_reintegration_sees():
     """The default free-speed hairpin, four-wheel model: at the collocation points the
     friction ellipse is kept (to the NLP's tolerance), between them the polynomial's states,

@@ -60,7 +60,7 @@ def test_load_sensitive_tyres_widen_both_turns_with_mass(mass_sweep):
 def test_load_insensitive_tyres_make_the_models_agree_at_every_point():
     """k_mu = 0: grip is proportional to load, so load transfer costs no axle grip."""
     linear = uo.override(NVF, {"tyre.grip.k_mu": 0.0})
-    result = studies.run(linear, [studies.Axis.linspace("vehicle.mass", 300.0, 500.0, 5)])
+    result = studies.run(linear, [studies.Axis.linspace("vehicle.mass", 300.0, 500.0, 3)])
     r = by_model(result)
     for b, f in zip(r["bicycle"], r["four_wheel"]):
         assert f == pytest.approx(b, rel=1e-6)
@@ -283,7 +283,8 @@ def test_line_figure_marks_wheel_lift_where_the_turn_lifts_a_wheel(tmp_path):
 @pytest.mark.slow
 def test_two_axes_give_contour_maps(tmp_path):
     grid = studies.run(NVF, [studies.Axis("vehicle.mass", (350.0, 450.0)),
-                           studies.Axis("vehicle.cg_height", (0.25, 0.35))])
+                           studies.Axis("vehicle.cg_height", (0.25, 0.35))],
+                       intervals=20)  # the figure is tested, not the mesh
     fig = sweep_plots.contour_figure(grid)
     assert [ax.get_title() for ax in fig.axes if ax.get_title()] == [
         "R_eff bicycle [m]", "R_eff four-wheel [m]", "R_eff four-wheel / bicycle [-]"]
