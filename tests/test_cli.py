@@ -1,10 +1,7 @@
-"""The command line end to end, through a subprocess, as a user runs it."""
+"""The command line end to end, through a subprocess, as a user runs it (the bad-input cases
+of the fast tier in this process, ``cli_here``)."""
 import csv
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
@@ -12,14 +9,9 @@ import uturn_ocp as uo
 from uturn_ocp.analysis.results import METRICS
 from uturn_ocp.models import TyreModel, build
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers import bundled, run
+
 FAST = ["-N", "20"]
-
-
-def run(*args, cwd=None):
-    env = dict(os.environ, PYTHONPATH=str(ROOT), MPLBACKEND="Agg", OMP_NUM_THREADS="1")
-    return subprocess.run([sys.executable, "-m", "uturn_ocp", *args], capture_output=True,
-                          text=True, env=env, cwd=cwd or ROOT, timeout=300)
 
 
 @pytest.mark.slow
@@ -75,7 +67,7 @@ def test_out_and_plot_write_json_csv_and_figures(tmp_path):
 
 @pytest.mark.slow
 def test_one_model_and_overrides(tmp_path):
-    proc = run("solve", str(ROOT / "problems" / "nvf_high_cg.yaml"), *FAST, "--model",
+    proc = run("solve", bundled("nvf_high_cg"), *FAST, "--model",
                "four_wheel", "--set", "vehicle.mass=380", "--json")
     assert proc.returncode == 0, proc.stderr
     data = json.loads(proc.stdout)
@@ -91,8 +83,8 @@ def test_solver_failure_exits_1_with_the_ipopt_status():
     assert "Maximum_Iterations_Exceeded" in proc.stdout  # the table still shows what was found
 
 
-def test_plot_without_out_is_bad_input():
-    proc = run("solve", "--plot")
+def test_plot_without_out_is_bad_input(cli_here):
+    proc = cli_here("solve", "--plot")
     assert proc.returncode == 2 and "--out" in proc.stderr
 
 
@@ -120,7 +112,7 @@ def test_models_side_by_side_give_the_results_one_after_the_other_does():
     assert [k for k in a if a[k] != b[k] and a[k] == a[k]] == []  # nan != nan aside
 
 
-def test_bad_jobs_is_one_line_exit_2():
-    proc = run("solve", "--jobs", "0")
+def test_bad_jobs_is_one_line_exit_2(cli_here):
+    proc = cli_here("solve", "--jobs", "0")
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "--jobs" in proc.stderr, proc.stderr

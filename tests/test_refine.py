@@ -1,7 +1,6 @@
 """Non-uniform meshes and adaptive refinement: the mesh is an NLP parameter, the error
 estimate measures the dynamics between the collocation points, refinement drives it down."""
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,9 +11,8 @@ from uturn_ocp.config import ProblemError
 from uturn_ocp.solve import nlp, refinement, strategies
 from uturn_ocp.transcription import Polynomial, defects, error_estimate, limit_excess
 from uturn_ocp.transcription.error import LIMIT_TOL
-from test_cli import run
+from helpers import bundled, run
 
-ROOT = Path(__file__).resolve().parents[1]
 NVF = uo.override(uo.load_problem(), {"transcription.degree": 3,
                                       "transcription.grading": 0.0})
 """Refinement is measured from a uniform degree-3 mesh (the bundled default is graded)."""
@@ -82,13 +80,31 @@ def test_defect_vanishes_at_collocation_points_not_between(coarse):
 
 @pytest.mark.slow
 def test_interpolated_solution_is_a_start_close_to_the_finer_optimum(coarse):
+    """The N = 20 solution's polynomial, put on the N = 40 mesh, is within 20 % (relative
+    2-norm of the NLP's scaled variables; measured 16 %) of the N = 40 optimum IPOPT reaches
+    from it, less than half as far as the default circle start is from that optimum
+    (measured 38 %), so IPOPT needs fewer iterations from it than from the circle."""
     r, tr = coarse
     poly = Polynomial.of(tr, r.warm["w"], r.warm["P"])
     t = r.trajectory["t"]
     states = np.column_stack([r.trajectory[k] for k in ("x", "y", "psi", "beta", "r", "delta")])
     np.testing.assert_allclose(poly.state(t), states, atol=1e-10)
     fine = uo.solve(NVF, "bicycle", 40, start=poly.start())
-    assert fine.success
+    cold = uo.solve(NVF, "bicycle", 40)
+    assert fine.success and cold.success
+    tr_fine = nlp.transcription(NVF, "bicycle", 40)
+    _, guess, P = nlp.parameters(NVF, tr_fine)
+    np.testing.assert_array_equal(P, fine.warm["P"])  # the starts are in the optimum's scaling
+
+    def distance(start):
+        w0 = np.asarray(tr_fine.start_point(P, start)).ravel()
+        return np.linalg.norm(w0 - fine.warm["w"]) / np.linalg.norm(fine.warm["w"])
+
+    interpolated = distance(poly.start())
+    circle = distance(tr_fine.ocp.manoeuvre.start(NVF, guess))
+    assert interpolated < 0.2, interpolated
+    assert interpolated < 0.5 * circle, (interpolated, circle)
+    assert fine.iterations < cold.iterations, (fine.iterations, cold.iterations)
 
 
 @pytest.mark.slow
@@ -130,12 +146,13 @@ def test_split_cuts_intervals_over_a_limit_between_the_points():
                             excess=np.full(4, 9e-4)).size == 4
 
 
+@pytest.mark.slow
 def test_limit_excess_sees_between_the_points_what_the_reintegration_sees():
     """The default free-speed hairpin, four-wheel model: at the collocation points the
     friction ellipse is kept (to the NLP's tolerance), between them the polynomial's states,
     with the algebraics the dynamics give, exceed it in the interval where the independent
     re-integration (IDAS) finds its largest excess, and by a similar amount."""
-    problem = uo.load_problem(ROOT / "problems" / "nvf_hairpin.yaml")
+    problem = uo.load_problem(bundled("nvf_hairpin"))
     r = nlp.solve(problem, "four_wheel_free")
     tr = r.transcription
     at_points = limit_excess(tr, r.w, r.P, tr.colloc.tau[1:])
