@@ -1,14 +1,14 @@
 """Command line: argument parsing, the command line's own syntax, exit codes and printing.
 
 Exit codes: 0 every requested model solved, 1 a solver did not converge (or a check failed),
-2 bad input, 130 interrupted. Library errors name their arguments (``ArgumentError``); here,
+2 bad input, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM, handled as Ctrl-C: what is
+finished is kept). Library errors name their arguments (``ArgumentError``); here,
 and only here, they are given the names of the flags.
 """
 from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
@@ -22,9 +22,10 @@ from .report import (convergence_table, disagreements, extras_table, report,
                      sensitivity_table, solve_table, warnings, write_convergence, write_solve)
 from .solve import interrupts
 from .solve.strategies import DEFAULT_STARTS, MAX_STARTS
+from .studies.executors import WORKERS_PER_CORE, check_workers, usable_cores
 from .studies.grid import MAX_POINTS, Axis
 
-EXIT_OK, EXIT_SOLVER, EXIT_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_SOLVER, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_TERMINATED = 0, 1, 2, 130, 143
 COMMAND_LINE = "command line"
 
 FLAGS = {"intervals": "-N", "axes": "--param", "levels": "--intervals", "models": "--model"}
@@ -64,11 +65,24 @@ def _add_common(s, default_out: Path | None = None) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
+    with interrupts.terminate_as_interrupt():
+        code = _run(args)
+    if code == EXIT_INTERRUPTED and interrupts.terminated():
+        return EXIT_TERMINATED
+    return code
+
+
+def _stopped() -> str:
+    """What stopped the run, for its one line on stderr."""
+    return "terminated (SIGTERM)" if interrupts.terminated() else "interrupted"
+
+
+def _run(args) -> int:
     try:
         with interrupts.watch() as interrupted:
             code = args.run(args)
-        if interrupted():  # Ctrl-C that CasADi turned into a failure status
-            raise KeyboardInterrupt
+        if interrupted() and code != EXIT_INTERRUPTED:  # Ctrl-C that CasADi turned into a
+            raise KeyboardInterrupt                      # failure status (not yet reported)
         return code
     except ArgumentError as exc:
         print(f"error: {exc.renamed(flag, COMMAND_LINE)}", file=sys.stderr)
@@ -80,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc.strerror}", file=sys.stderr)
         return EXIT_SOLVER
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        print(_stopped(), file=sys.stderr)
         return EXIT_INTERRUPTED
 
 
@@ -206,14 +220,6 @@ def _add_solve(sub) -> None:
     s.set_defaults(run=_solve)
 
 
-def usable_cores() -> int:
-    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # not on Linux
-        return os.cpu_count() or 1
-
-
 def _solve(args) -> int:
     _needs_out(args, "the figures")
     for option, value in (("--verify-tol", args.verify_tol),
@@ -269,7 +275,9 @@ def _add_sweep(sub) -> None:
     s.add_argument("--values", dest="lists", action="append", default=[],
                    metavar="KEY=V1,V2,...", help="sweep KEY over the listed values")
     s.add_argument("-N", "--intervals", type=int, help="collocation intervals (overrides YAML)")
-    s.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
+    s.add_argument("--workers", type=int, default=1,
+                   help=f"local worker processes (default 1; at most {WORKERS_PER_CORE} per "
+                   "CPU core, and never more than the chains that can run at once)")
     s.add_argument("--scheduler", metavar="ADDRESS",
                    help="Dask scheduler tcp://HOST:PORT, or local:N for a LocalCluster of N "
                    "workers (needs the [distributed] extra); replaces --workers")
@@ -294,8 +302,7 @@ def _sweep(args) -> int:
     if not args.ranges and not args.lists:
         raise ProblemError("--param", NO_VALUE, "give at least one --param KEY=START:STOP:COUNT "
                            "or --values KEY=V1,V2", COMMAND_LINE)
-    if args.workers < 1:
-        raise ProblemError("--workers", args.workers, "must be an integer >= 1", COMMAND_LINE)
+    check_workers(args.workers)
     axes = [parse_range(t) for t in args.ranges] + [parse_values(t) for t in args.lists]
     base = _load(args, _overrides(args, args.intervals))
     outcome = workflows.run_sweep(base, axes, _models(args, base), args.out, args.workers,
@@ -319,7 +326,7 @@ def _sweep(args) -> int:
         for path in sweep_plots.write_all(outcome, args.out):
             print(f"wrote {path}")
     if outcome.interrupted:
-        print(f"interrupted: the finished points are in {args.out / CSV_NAME}; "
+        print(f"{_stopped()}: the finished points are in {args.out / CSV_NAME}; "
               "run again with --resume to continue", file=sys.stderr)
         return EXIT_INTERRUPTED
     return EXIT_SOLVER if n_failed else EXIT_OK

@@ -6,6 +6,9 @@ status instead, which would read as a failed solve, be retried and be recorded.
 :func:`deferred` holds it until the end of a block that must not be cut (a row and its chain
 state written together). Both work in the main thread only (pool workers ignore SIGINT; Dask
 runs tasks in threads): elsewhere they do nothing.
+
+:func:`terminate_as_interrupt` makes SIGTERM (``kill PID``) take the same road as Ctrl-C, so
+what is finished is kept; :func:`terminated` then tells the two apart for the exit code.
 """
 from __future__ import annotations
 
@@ -14,6 +17,7 @@ import threading
 from contextlib import contextmanager
 
 _SEEN: list = []
+_TERMINATED: list = []
 
 
 def _raise(signum, frame):
@@ -61,3 +65,27 @@ def deferred():
         signal.signal(signal.SIGINT, previous)
     if len(_SEEN) > before:
         raise KeyboardInterrupt
+
+
+def _terminate(signum, frame):
+    _TERMINATED.append(signum)
+    signal.raise_signal(signal.SIGINT)  # whatever Ctrl-C does here now: raise, record or hold
+
+
+@contextmanager
+def terminate_as_interrupt():
+    """SIGTERM inside the block is handled as Ctrl-C is (main thread only)."""
+    if not _in_main_thread():
+        yield
+        return
+    _TERMINATED.clear()
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def terminated() -> bool:
+    """Whether the last interrupt in a :func:`terminate_as_interrupt` block was SIGTERM."""
+    return bool(_TERMINATED)

@@ -3,9 +3,18 @@
 Every executor has ``workers``, ``submit(lane, fn, *args) -> Future``, ``wait(pending)`` and
 ``close()``. A lane (a continuation chain) keeps to one worker, so that worker's cached NLP
 build serves every point of the chain.
+
+Local workers end with their parent, always: ``close()`` kills them (also after Ctrl-C or
+SIGTERM), and a worker whose parent is gone (killed with SIGKILL, say) is killed by the kernel
+(Linux: ``prctl(PR_SET_PDEATHSIG)``) or, elsewhere, ends itself within a second (a thread
+that watches the parent's pid).
 """
 from __future__ import annotations
 
+import os
+import signal
+import threading
+import time
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from typing import Any, Callable
 
@@ -44,15 +53,23 @@ class ProcessPool(InProcess):
 
     def __init__(self, workers: int):
         self.workers = workers
-        self._lanes = [self._process() for _ in range(workers)]
-        probe(self._lanes[k].submit(_alive) for k in range(workers))
+        self._lanes = []
+        try:
+            self._lanes.extend(self._process() for _ in range(workers))
+            probe(self._lanes[k].submit(_alive) for k in range(workers))
+        except BaseException:
+            self.close()
+            raise
 
     @staticmethod
     def _process():
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
+        # workers ignore SIGINT and SIGTERM (a terminal's Ctrl-C or a `kill` of the process
+        # group): the parent decides, keeps what is finished and kills them in close()
         return ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_sigint)
+                                   initializer=worker_init,
+                                   initargs=(os.getpid(), (signal.SIGINT, signal.SIGTERM)))
 
     def submit(self, lane: int, fn: Callable, *args) -> Future:
         from concurrent.futures.process import BrokenProcessPool
@@ -64,8 +81,15 @@ class ProcessPool(InProcess):
             return self._lanes[k].submit(fn, *args)
 
     def close(self) -> None:
+        """Cancel what has not started and kill the worker processes (a running solve is not
+        waited for: its point is not finished and a resume solves it again)."""
+        processes = [p for pool in self._lanes for p in (pool._processes or {}).values()]
+        for p in processes:
+            p.kill()
         for pool in self._lanes:
             pool.shutdown(wait=False, cancel_futures=True)
+        for p in processes:
+            p.join(5)
 
 
 class DaskCluster(InProcess):
@@ -160,7 +184,8 @@ def side_by_side(fn: Callable, tasks: list[tuple], jobs: int) -> list:
     if jobs <= 1 or len(tasks) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [fn(*task) for task in tasks]
     context = multiprocessing.get_context("fork")
-    with context.Pool(min(jobs, len(tasks)), initializer=_ignore_sigint) as pool:
+    with context.Pool(min(jobs, len(tasks)), initializer=worker_init,
+                      initargs=(os.getpid(), (signal.SIGINT,))) as pool:
         pending = [pool.apply_async(_guarded, (fn, task)) for task in tasks]
         outcomes = [p.get() for p in pending]  # leaving the block terminates the processes
     for ok, value in outcomes:
@@ -184,11 +209,71 @@ def _guarded(fn: Callable, task: tuple) -> tuple[bool, Any]:
             return False, RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the parent, which stops the sweep and keeps what finished
-    (a worker killed by it would otherwise record its point as failed)."""
-    import signal
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
+PR_SET_PDEATHSIG = 1
+"""prctl(2) option: the signal the kernel sends this process when its parent thread ends."""
+WATCH_PERIOD = 1.0
+"""How often a worker checks that its parent still lives, where the kernel cannot tell [s]."""
+
+
+def worker_init(parent: int, ignored: tuple = (signal.SIGINT,)) -> None:
+    """A worker's first act: leave the ``ignored`` signals to the parent (Ctrl-C stops the
+    sweep there, which keeps what finished; a worker killed by it would record its point as
+    failed), and end when the parent ``parent`` ends, however it ends."""
+    for signum in ignored:
+        signal.signal(signum, signal.SIG_IGN)
+    if not _die_with_parent():
+        threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                         name="uturn_ocp-parent-watch").start()
+    if os.getppid() != parent:  # the parent died before the kernel was asked to tell
+        os._exit(1)
+
+
+def _die_with_parent() -> bool:
+    """Ask the kernel for SIGKILL when the parent ends (Linux); whether it was granted."""
+    import ctypes
+    import ctypes.util
+    import sys
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        return libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(WATCH_PERIOD)
+    os._exit(1)
+
+
+def usable_cores() -> int:
+    """The CPU cores this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+WORKERS_PER_CORE = 2
+"""Local sweep workers allowed per usable CPU core: more only share the cores (and each
+worker holds its own NLP builds, some 60 MB), so they cost memory and time."""
+
+
+def max_workers() -> int:
+    """The most local worker processes a sweep may ask for: WORKERS_PER_CORE per core."""
+    return WORKERS_PER_CORE * usable_cores()
+
+
+def check_workers(workers: int) -> int:
+    """``workers`` if it is 1 ... :func:`max_workers`; else an ArgumentError naming it."""
+    cap = max_workers()
+    if not (isinstance(workers, int) and 1 <= workers <= cap):
+        raise ArgumentError("workers", workers, f"must be an integer from 1 to {cap} "
+                            f"({WORKERS_PER_CORE} per CPU core this process may use, "
+                            f"{usable_cores()})")
+    return workers
 
 
 def _positive_int(text: str, value: Any) -> int:
@@ -201,8 +286,10 @@ def _positive_int(text: str, value: Any) -> int:
     return n
 
 
-def executor(workers: int = 1, scheduler: str | None = None):
-    """The executor for ``workers`` local processes or a Dask ``scheduler`` address."""
+def executor(workers: int = 1, scheduler: str | None = None, tasks: int | None = None):
+    """The executor for ``workers`` local processes (:func:`check_workers`; never more than
+    ``tasks``, the tasks that can run at once) or a Dask ``scheduler`` address."""
     if scheduler:
         return DaskCluster(scheduler)
+    workers = check_workers(workers) if tasks is None else min(check_workers(workers), tasks)
     return InProcess() if workers <= 1 else ProcessPool(workers)

@@ -36,7 +36,7 @@ from ..solve import interrupts, strategies
 from ..transcription import Structure
 from . import store
 from .store import Step
-from .executors import check_scheduler, executor
+from .executors import check_scheduler, check_workers, executor
 from .grid import Axis, chains, points
 
 STRATEGIES = ("best", "continuation")
@@ -136,34 +136,37 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = PAIR,
         raise ArgumentError("strategy", strategy, f"must be one of {STRATEGIES}")
     keys = tuple(a.key for a in axes)
     grid = points(base, axes, source)  # every point validated before anything is solved
-    if scheduler:
-        check_scheduler(scheduler)
+    workers_at_once = check_scheduler(scheduler) if scheduler else check_workers(workers)
     out = None if out is None else Path(out)
-    pool = None
+    if out is not None:  # refused here, before the directory or warm/ is made
+        store.check_out(out, resume)
+    lanes = _Lanes(workers, scheduler)
     start = time.perf_counter()
     result = SweepResult(keys, models, out=out)
     csv_file = None
     try:
-        pool = executor(workers, scheduler)
-        segments = segments or max(1, math.ceil(pool.workers / len(models)))
+        if segments is None and not workers_at_once:  # a running cluster: ask it
+            workers_at_once = lanes.open(None).workers
+        segments = segments or max(1, math.ceil(workers_at_once / len(models)))
+        if not resume:  # every chain has work: workers that cannot start stop it here,
+            lanes.open(len(models) * len(chains(len(grid), segments)))  # before any file
         if out is not None:
             prepare_directory(out)
-            (out / store.WARM_DIR).mkdir(exist_ok=True)
             definition = store.definition(base, axes, models, intervals, starts, source,
                                           segments, out / store.JSON_NAME if resume else None,
                                           strategy)
+            (out / store.WARM_DIR).mkdir(exist_ok=True)
             segments = definition["segments"]
             csv_file = store.SweepCSV(out / store.CSV_NAME, keys, resume)
             result.rows.extend(csv_file.done.values())
             store.write_definition(out, definition, None)
         done = set(csv_file.done) if csv_file else set()
         _walk(grid, keys, models, intervals, starts, strategy, chains(len(grid), segments),
-              done, pool, csv_file, result, out, progress)
+              done, lanes, csv_file, result, out, progress)
     except KeyboardInterrupt:
         result.interrupted = True
     finally:
-        if pool is not None:
-            pool.close()
+        lanes.close()
         if csv_file is not None:
             csv_file.close()
         result.wall_time = time.perf_counter() - start
@@ -179,6 +182,23 @@ def run(base: Problem, axes: Sequence[Axis], models: Iterable[str] = PAIR,
     return result
 
 
+class _Lanes:
+    """The executor, started only when there is work, with no more local workers than chains
+    that have work (``executors.executor``)."""
+
+    def __init__(self, workers: int, scheduler: str | None):
+        self.workers, self.scheduler, self.pool = workers, scheduler, None
+
+    def open(self, chains: int | None):
+        if self.pool is None:
+            self.pool = executor(self.workers, self.scheduler, chains)
+        return self.pool
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.close()
+
+
 @dataclass
 class _Chain:
     """One model's contiguous run of points in walking order, and how far it has got."""
@@ -189,22 +209,36 @@ class _Chain:
     final: set = field(default_factory=set)       # points whose row is written
 
     def next_task(self, strategy: str):
-        """('up', i, previous point) or ('down', i, next point) or None when complete."""
+        """('up', i, previous point) or ('down', i, next point) or None when complete.
+
+        A point whose row is written (``final``) is not solved again. The previous or next
+        point is None where there is no state to start from: the chain's ends, and a
+        neighbour that was final when a resumed sweep began (its state went with its chain's
+        end): such a point starts cold, as a chain's first point does."""
         for n, i in enumerate(self.indices):
-            if i not in self.ups:
-                return "up", i, self.indices[n - 1] if n else None
+            if i not in self.ups and i not in self.final:
+                previous = self.indices[n - 1] if n else None
+                return "up", i, previous if previous in self.ups else None
         if strategy == "best":
             for n in range(len(self.indices) - 2, -1, -1):
                 i = self.indices[n]
                 if i not in self.final:
-                    return "down", i, self.indices[n + 1]
+                    following = self.indices[n + 1]
+                    return "down", i, following if following in self.ups else None
         return None
 
+    def remaining(self, strategy: str) -> int:
+        """The steps :meth:`next_task` has still to hand out (for the progress bar)."""
+        ups = sum(i not in self.ups and i not in self.final for i in self.indices)
+        downs = sum(i not in self.final for i in self.indices[:-1]) if strategy == "best" else 0
+        return ups + downs
 
-def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, pool, csv_file,
+
+def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, lanes, csv_file,
           result, out, progress) -> None:
     """Keep one point of every chain in flight; on each completion keep its state, write its
-    row when it is final, and send the chain's next step."""
+    row when it is final, and send the chain's next step. Chains whose rows are all written
+    are left out, and the executor (``lanes``) starts only if a chain has work."""
     layouts = {m: Structure.of(grid[0].problem, m, intervals).parameter_layout()
                for m in models}
     folder = out / store.WARM_DIR if out is not None else None
@@ -216,11 +250,12 @@ def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, p
                 chain.ups = store.load_points(folder, m, chain.indices, layouts[m])
             if chain.next_task(strategy) is not None:
                 todo.append(chain)
-    total = sum(2 * len(c.indices) - 1 - len(c.ups) - len(c.final) if strategy == "best"
-                else len(c.indices) - len(c.ups) for c in todo)
-    bar = _bar(total, progress)
+    if not todo:
+        return
+    pool = lanes.open(len(todo))
+    bar = _bar(sum(c.remaining(strategy) for c in todo), progress)
     pending: dict = {}
-    lanes = {id(chain): lane for lane, chain in enumerate(todo)}
+    lane = {id(chain): k for k, chain in enumerate(todo)}
 
     def send(chain):
         while True:
@@ -232,10 +267,11 @@ def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, p
             kind, i, other = task
             if kind == "up":
                 warm = chain.ups[other].result.warm or None if other is not None else None
-                future = pool.submit(lanes[id(chain)], up_step, grid[i].problem, chain.model,
+                future = pool.submit(lane[id(chain)], up_step, grid[i].problem, chain.model,
                                      intervals, warm, starts, strategy)
-            elif chain.ups[i].result.success and chain.ups[other].result.success:
-                future = pool.submit(lanes[id(chain)], down_step, grid[i].problem,
+            elif other is not None and chain.ups[i].result.success \
+                    and chain.ups[other].result.success:
+                future = pool.submit(lane[id(chain)], down_step, grid[i].problem,
                                      chain.model, intervals, chain.ups[other].result.warm,
                                      chain.ups[i].result.warm)
             else:  # nothing to start from, or nothing to improve on: the point is final

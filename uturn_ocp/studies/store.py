@@ -86,15 +86,9 @@ class SweepCSV:
         self.path, self.header = path, ["point", *keys, *RESULT_COLUMNS]
         self.done: dict[tuple[str, int], dict] = {}
         self.repaired = False
-        exists = path.exists() and path.stat().st_size > 0
-        if resume and not exists:
-            raise ArgumentError("resume", str(path.parent), f"there is no {CSV_NAME} to resume "
-                                "there; start the sweep without `resume`")
+        exists = check_out(path.parent, resume)
         try:
             if exists:
-                if not resume:
-                    raise ArgumentError("out", str(path.parent), f"{CSV_NAME} exists there; "
-                                        "pass `resume` to continue it or choose another `out`")
                 self.repaired = _cut_torn_line(path)
                 self.done = self._read()
                 self._fh = open(path, "a", newline="")
@@ -141,6 +135,21 @@ class SweepCSV:
             self._fh.close()
         except OSError:
             pass  # the failed write was reported where it happened
+
+
+def check_out(out: Path, resume: bool) -> bool:
+    """Whether ``out`` holds a sweep.csv; an ArgumentError if that contradicts ``resume`` (to
+    resume there must be one, a new sweep must not overwrite one). Reads only: it is called
+    before anything is written."""
+    path = Path(out) / CSV_NAME
+    exists = path.is_file() and path.stat().st_size > 0
+    if resume and not exists:
+        raise ArgumentError("resume", str(out), f"there is no {CSV_NAME} to resume there; "
+                            "start the sweep without `resume`")
+    if exists and not resume:
+        raise ArgumentError("out", str(out), f"{CSV_NAME} exists there; pass `resume` to "
+                            "continue it or choose another `out`")
+    return exists
 
 
 def _cut_torn_line(path: Path) -> bool:
