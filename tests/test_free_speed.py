@@ -90,7 +90,7 @@ def point_mass_time(problem):
 
 @pytest.mark.parametrize("key, value, words", [
     ("vehicle.powertrain.driven", "front", ["vehicle.powertrain.driven", "'rear'", "'all'"]),
-    ("vehicle.powertrain.max_power", -1.0, ["vehicle.powertrain.max_power", "> 0"]),
+    ("vehicle.powertrain.max_power", -1.0, ["vehicle.powertrain.max_power", ">= 1000", "W"]),
     ("vehicle.brakes.balance_front", 1.5, ["vehicle.brakes.balance_front", "<= 1"]),
     ("vehicle.aero.lift_area", "big", ["vehicle.aero.lift_area", "a number"]),
     ("vehicle.rolling_resistance", -0.01, ["vehicle.rolling_resistance", ">= 0"]),

@@ -135,7 +135,7 @@ def test_unknown_key_lists_allowed_keys(key, allowed):
 
 
 def test_convex_grip_says_what_is_allowed():
-    assert "must be <= 0" in str(_error(lambda: uo.load_problem(NVF, {"tyre.grip.k_mu": 0.1})))
+    assert "<= 0" in str(_error(lambda: uo.load_problem(NVF, {"tyre.grip.k_mu": 0.1})))
 
 
 def test_non_positive_grip_gives_the_allowed_bound():

@@ -10,6 +10,25 @@ import pytest
 
 from uturn_ocp.studies.executors import max_workers
 
+ROOT = Path(__file__).resolve().parents[1]
+HAIRPIN = ROOT / "problems" / "nvf_hairpin.yaml"
+NVF_TEXT = (ROOT / "problems" / "nvf.yaml").read_text()
+
+
+def fifo(t: Path) -> Path:
+    os.mkfifo(t / "a_fifo.yaml")
+    return t / "a_fifo.yaml"
+
+
+def file_with(t: Path, old: str, new: str) -> Path:
+    assert old in NVF_TEXT
+    (t / "car.yaml").write_text(NVF_TEXT.replace(old, new))
+    return t / "car.yaml"
+
+
+def setting(key, value, problem=None):
+    return lambda t: ["solve", *([problem] if problem else []), "--set", f"{key}={value}"]
+
 CASES = [
     ("workers-beyond-the-cap",
      lambda t: ["sweep", "--param", "vehicle.mass=300:500:3", "--workers", 1000, "--out",
@@ -20,6 +39,47 @@ CASES = [
     ("resume-of-a-missing-directory-writes-nothing",
      lambda t: ["sweep", "--param", "vehicle.mass=300:400:2", "--resume", "--out",
                 t / "missing_dir"], ["--resume", "no sweep.csv"], ["missing_dir"]),
+    # row 4: convergence takes the bound of solve -N
+    ("convergence-beyond-the-largest-mesh",
+     lambda t: ["convergence", "--intervals", "20,200,2000,20000", "--out", t / "c"],
+     ["--intervals", "20000", ">= 2 and <= 5000"], ["c"]),
+    ("solve-beyond-the-largest-mesh", lambda t: ["solve", "-N", 20000],
+     ["transcription.intervals", "20000", ">= 2 and <= 5000"], []),
+    # rows 5 and 6: every number in a physical range, named with its unit
+    ("huge-grip", setting("tyre.grip.mu_nom", "1e308"), ["tyre.grip.mu_nom", ">= 0.01 and <= 5"], []),
+    ("hairpin-huge-grip", setting("tyre.grip.mu_nom", "1e6", HAIRPIN),
+     ["tyre.grip.mu_nom", ">= 0.01 and <= 5", "got 1000000.0"], []),
+    ("huge-wheelbase", setting("vehicle.wheelbase", "1e308"), ["vehicle.wheelbase", "6 m"], []),
+    ("huge-cg-height", setting("vehicle.cg_height", "1e308"), ["vehicle.cg_height", "2 m"], []),
+    ("huge-yaw-inertia", setting("vehicle.yaw_inertia", "1e308"),
+     ["vehicle.yaw_inertia", "kg m^2"], []),
+    ("huge-front-track", setting("vehicle.track_front", "1e308"),
+     ["vehicle.track_front", ">= 0.3 and <= 3 m"], []),
+    ("huge-rear-track", setting("vehicle.track_rear", "1e308"),
+     ["vehicle.track_rear", ">= 0.3 and <= 3 m"], []),
+    ("one-kilogram-car", setting("vehicle.mass", 1),
+     ["command line: vehicle.mass", ">= 50 and <= 5000 kg", "got 1"], []),
+    ("nanometre-wheelbase", setting("vehicle.wheelbase", "1e-9"),
+     ["vehicle.wheelbase", ">= 0.5 and <= 6 m", "got 1e-09"], []),
+    ("one-watt-hairpin", setting("vehicle.powertrain.max_power", 1, HAIRPIN),
+     ["vehicle.powertrain.max_power", ">= 1000 and <= 1e+06 W", "got 1"], []),
+    ("tiny-steer-rate", setting("vehicle.max_steer_rate", "1e-9"),
+     ["vehicle.max_steer_rate", "rad/s"], []),
+    ("a-file-names-itself", lambda t: ["solve", file_with(t, "mass: 400.0", "mass: 1.0")],
+     ["car.yaml: vehicle.mass", ">= 50 and <= 5000 kg"], []),
+    # row 10: only regular files are read (a FIFO would hang the reader)
+    ("fifo", lambda t: ["solve", fifo(t)], ["a_fifo.yaml", "not a regular file", "FIFO"], []),
+    ("directory", lambda t: ["solve", t], ["cannot read the file"], []),
+    # row 11: a wall-time limit too short for any build, in seconds
+    ("millisecond-wall-time", setting("solver.max_wall_time", 0.001),
+     ["solver.max_wall_time", ">= 1 and <= 86400 s", "got 0.001"], []),
+    # row 12: the IPOPT allow-list's own reason
+    ("ipopt-prints-documentation", setting("solver.ipopt", "{print_options_documentation: yes}"),
+     ["solver.ipopt.print_options_documentation", "prints to standard output"], []),
+    ("ipopt-unquoted-yes", setting("solver.ipopt", "{mehrotra_algorithm: yes}"),
+     ["solver.ipopt.mehrotra_algorithm", "'yes', 'no'", "quote it"], []),
+    ("ipopt-list-value", setting("solver.ipopt", "{max_soc: [1]}"),
+     ["solver.ipopt.max_soc", "an integer in [0, 100]"], []),
 ]
 
 

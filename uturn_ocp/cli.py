@@ -353,14 +353,13 @@ def _add_convergence(sub) -> None:
 
 def _convergence(args) -> int:
     _needs_out(args, "the figure")
-    levels = convergence.LEVELS
-    if args.intervals is not None:
-        levels = convergence.check_levels(_int_list(args.intervals))
+    levels = convergence.LEVELS if args.intervals is None else _int_list(args.intervals)
     problem = _load(args, _overrides(args))
+    models = _models(args, problem)
+    levels = convergence.check_levels(levels, problem, models)
     if args.out is not None:
         prepare_directory(args.out)
-    studies = [convergence.study(problem, m, levels, chained=not args.cold)
-               for m in _models(args, problem)]
+    studies = [convergence.study(problem, m, levels, chained=not args.cold) for m in models]
     summary = {"problem": problem.name, "studies": {s.model: s.as_dict() for s in studies}}
     if args.out is not None:
         write_convergence(args.out, summary, studies, args.plot)

@@ -14,10 +14,12 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-from ..config.errors import ArgumentError
+from ..config.errors import ArgumentError, ProblemError
+from ..config.loader import override
 from ..config.schema import Problem
+from ..solve.nlp import check_resources
 from ..solve.strategies import DEFAULT_STARTS, solve_starts
-from ..transcription import error_estimate
+from ..transcription import Structure, error_estimate
 
 LEVELS = (20, 40, 80, 160, 320)
 """Default interval counts N (each twice the previous)."""
@@ -28,9 +30,13 @@ MESH_INDEPENDENT = 1e-8
 (its differences are the solver's tolerance, 4e-9 on the skidpad: no order to observe) [-]."""
 
 
-def check_levels(levels) -> tuple[int, ...]:
+def check_levels(levels, problem: Problem | None = None, models=()) -> tuple[int, ...]:
     """``levels`` as a tuple of ints if they are >= 2, strictly increasing, at least three and
-    refined by one constant ratio; else an ArgumentError."""
+    refined by one constant ratio; else an ArgumentError. With a ``problem``, every level
+    must also be an interval count ``solve -N`` accepts for it (the schema's bound on
+    ``transcription.intervals``, and the finest mesh of every model must fit in memory and
+    build within ``solver.max_wall_time``: ``solve.nlp.check_resources``), so a study that
+    could not finish is refused before its first solve."""
     try:
         out = tuple(int(n) for n in levels)
     except (TypeError, ValueError):
@@ -40,6 +46,14 @@ def check_levels(levels) -> tuple[int, ...]:
     ratios = [b / a for a, b in zip(out, out[1:])]
     if max(ratios) - min(ratios) > 1e-9 * max(ratios):
         raise ArgumentError("levels", list(out), "must grow by one constant ratio (e.g. 20,40,80)")
+    if problem is not None:
+        try:
+            override(problem, {"transcription.intervals": out[-1]}, "levels")
+            for model in models:
+                check_resources(Structure.of(problem, model, out[-1]),
+                                problem.solver.max_wall_time)
+        except ProblemError as exc:
+            raise ArgumentError("levels", out[-1], exc.allowed) from None
     return out
 
 
@@ -50,6 +64,22 @@ def observed_order(coarse: float, medium: float, fine: float, ratio: float = 2.0
     if d1 == 0 or d2 == 0 or d1 * d2 < 0 or not (math.isfinite(d1) and math.isfinite(d2)):
         return math.nan
     return math.log(abs(d1 / d2)) / math.log(ratio)
+
+
+def why_no_order(coarse: float, medium: float, fine: float) -> str:
+    """Why three levels give no usable order (:func:`observed_order` nan or <= 0), in words;
+    '' when they give one."""
+    d1, d2 = medium - coarse, fine - medium
+    if not all(math.isfinite(v) for v in (coarse, medium, fine)):
+        return "a level did not solve"
+    if d1 == 0 or d2 == 0:
+        return "two levels are equal"
+    if d1 * d2 < 0:
+        return (f"the differences change sign ({d1:+.2e}, {d2:+.2e}): not monotone, e.g. a "
+                "branch change between local optima")
+    if abs(d2) >= abs(d1):
+        return f"the differences grow ({d1:+.2e}, {d2:+.2e}): not yet asymptotic"
+    return ""
 
 
 def richardson(medium: float, fine: float, order: float, ratio: float = 2.0) -> float:
@@ -86,6 +116,9 @@ class Study:
     levels: list[Level]
     orders: dict = field(default_factory=dict)          # quantity -> [p, ...]
     extrapolated: dict = field(default_factory=dict)    # quantity -> Q_inf
+    no_order: dict = field(default_factory=dict)        # quantity -> [reason or '', ...]
+    """Why each triple of levels gives no usable order (:func:`why_no_order`; '' where it
+    does), one entry per order."""
     mesh_independent: tuple = ()
     """Quantities equal on every level to MESH_INDEPENDENT (no order to observe; the limit is
     the finest value): the skidpad's steady circle is a polynomial of every degree."""
@@ -105,6 +138,7 @@ class Study:
         return {"problem": self.problem, "model": self.model, "success": self.success,
                 "levels": [asdict(level) for level in self.levels],
                 "orders": dict(self.orders), "extrapolated": dict(self.extrapolated),
+                "no_order": dict(self.no_order),
                 "mesh_independent": list(self.mesh_independent)}
 
 
@@ -135,6 +169,7 @@ def study(problem: Problem, model: str, levels=LEVELS, chained: bool = True) -> 
     for q in QUANTITIES:
         values = [getattr(level, q) if level.success else math.nan for level in rows]
         out.orders[q] = [observed_order(*values[i:i + 3], ratio) for i in range(len(values) - 2)]
+        out.no_order[q] = [why_no_order(*values[i:i + 3]) for i in range(len(values) - 2)]
         out.extrapolated[q] = richardson(values[-2], values[-1], out.orders[q][-1], ratio)
         if all(math.isfinite(v) for v in values) and \
                 max(values) - min(values) <= MESH_INDEPENDENT * max(abs(v) for v in values):

@@ -256,6 +256,25 @@ def limit_excess(model: VehicleModel, sim: Simulation, values: dict) -> dict:
     return out
 
 
+def limit_units(model: VehicleModel) -> dict:
+    """{limit name of :func:`limit_excess`: the unit its excess is in}."""
+    out = {lim.name: lim.unit for lim in model.path_limits}
+    out["wheel_load"] = WHEEL_LOAD.unit
+    for layout in (model.x, model.u, model.z):
+        out.update({e.label or e.name: e.unit for e in layout if e.limit is not None})
+    return out
+
+
+def excess_message(name: str, value: float, scale: float, unit: str, tol: float, where: str,
+                   part: str = "") -> str:
+    """A failed limit check in words: the excess and what was allowed, both in the limit's
+    ``unit`` (``tol`` x ``scale``, the limit's size: m g for the loads)."""
+    unit = "" if unit == "-" else " " + unit
+    return (f"{name.replace('_', ' ')} limit exceeded by {value:.3g}{unit} at {where}"
+            + (f", {part}" if part else "")
+            + f" (allowed {tol * scale:.3g}{unit} = {tol:g} x {scale:.3g}{unit})")
+
+
 def _fold_hint(model: VehicleModel) -> str:
     """Why a model with slip ratios as algebraics is hard to re-integrate (or nothing)."""
     if model.tyre.combined_kind == "ellipse" or model.traits.get("speed") != "free":
@@ -348,11 +367,11 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
         failures.append(f"heading deviation {heading:.3g} rad > {heading_tol:.3g} rad")
     if abs(chi_error) > heading_tol:
         failures.append(f"final course-angle error {chi_error:.3g} rad > {heading_tol:.3g} rad")
+    units = limit_units(model)
     for name, (value, scale, where, part) in excess.items():
         if value > constraint_tol * scale:
-            failures.append(f"{name.replace('_', ' ')} violation {value:.3g} > "
-                            f"{constraint_tol:g} x limit at {at(where)}"
-                            + (f", {part}" if part else ""))
+            failures.append(excess_message(name, value, scale, units.get(name, "-"),
+                                           constraint_tol, at(where), part))
     status = "failed" if failures else "passed"
     reason = "; ".join(failures) + _fold_hint(model) if failures else (
         f"re-integration within {position_tol * 100:.3g} cm and {heading_tol:.3g} rad; "

@@ -162,4 +162,6 @@ def check(options: dict, path: str = "solver.ipopt") -> None:
             raise ProblemError(key, value, "is not an allowed IPOPT option; allowed: "
                                + ", ".join(sorted(ALLOWED)))
         if not option.accepts(value):
-            raise ProblemError(key, value, f"must be {option.allowed()} ({option.doc})")
+            hint = "; YAML reads an unquoted yes/no as true/false: quote it ('yes')" \
+                if isinstance(value, bool) and option.kind == "choice" else ""
+            raise ProblemError(key, value, f"must be {option.allowed()} ({option.doc}){hint}")

@@ -9,7 +9,9 @@ problem. The physics of the values is checked a layer up (``models.validity``); 
 from __future__ import annotations
 
 import copy
+import os
 import re
+import stat
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
@@ -104,12 +106,28 @@ def parse_yaml(text: str, source: str) -> Any:
                            source) from None
 
 
+def _kind(mode: int) -> str:
+    """What a file that is not a regular file is, in words."""
+    for test, name in ((stat.S_ISDIR, "directory"), (stat.S_ISFIFO, "FIFO"),
+                       (stat.S_ISSOCK, "socket"), (stat.S_ISCHR, "character device"),
+                       (stat.S_ISBLK, "block device")):
+        if test(mode):
+            return name
+    return "special file"
+
+
 def read_yaml(path: str | Path) -> Any:
     """The raw document in a YAML file; an unreadable, oversized or malformed file is a
     ProblemError."""
     path = Path(path)
     try:
-        with open(path, "rb") as fh:
+        # non-blocking: opening a FIFO for reading would otherwise wait for a writer
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as fh:
+            kind = os.fstat(fh.fileno()).st_mode
+            if not stat.S_ISREG(kind):
+                raise ProblemError("", NO_VALUE, f"is not a regular file (a {_kind(kind)}); "
+                                   "only regular files are read", str(path))
             data = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:
         raise ProblemError("", NO_VALUE, "file not found", str(path)) from None

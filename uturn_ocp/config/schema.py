@@ -27,7 +27,6 @@ class _Frozen(BaseModel):
     model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
-Positive = Annotated[float, Field(gt=0)]
 Fraction = Annotated[float, Field(gt=0, lt=1)]
 SteerAngle = Annotated[float, Field(gt=0, lt=math.pi / 2)]
 
@@ -51,13 +50,13 @@ class Powertrain(_Frozen):
     driven: Literal["rear", "all"] = Field(
         description="driven wheels [-]: rear (an open differential: equal force on both rear "
         "wheels) or all (every wheel's drive force in proportion to its static load)")
-    max_power: Annotated[float, Field(gt=0, le=1e6)] = Field(
+    max_power: Annotated[float, Field(ge=1e3, le=1e6)] = Field(
         description="P_max, largest drive power at the wheels [W] (FS electric rule: 80 kW at "
         "the battery; losses are neglected)")
-    max_drive_force: Annotated[float, Field(gt=0, le=1e5)] = Field(
+    max_drive_force: Annotated[float, Field(ge=10, le=1e5)] = Field(
         description="largest drive force of one driven wheel [N] (motor torque x ratio / "
         "wheel radius)")
-    rise_time: Annotated[float, Field(gt=0, le=10)] = Field(
+    rise_time: Annotated[float, Field(ge=1e-3, le=10)] = Field(
         default=0.05, description="time the total drive force needs from 0 to its maximum [s] "
         "(its rate limit)")
 
@@ -67,9 +66,9 @@ class Brakes(_Frozen):
 
     balance_front: Annotated[float, Field(ge=0, le=1)] = Field(
         description="share of the brake force on the front axle [-]")
-    max_force: Annotated[float, Field(gt=0, le=1e5)] = Field(
+    max_force: Annotated[float, Field(ge=100, le=1e5)] = Field(
         description="largest total brake force at the four wheels [N]")
-    rise_time: Annotated[float, Field(gt=0, le=10)] = Field(
+    rise_time: Annotated[float, Field(ge=1e-3, le=10)] = Field(
         default=0.05, description="time the total brake force needs from 0 to its maximum [s] "
         "(its rate limit)")
 
@@ -78,20 +77,23 @@ class Vehicle(_Frozen):
     """Rigid chassis, no Ackermann, rigid suspension (the paper's car); aero, rolling
     resistance, powertrain and brakes act only in the free-speed manoeuvres."""
 
-    mass: Positive = Field(description="m, total mass [kg]")
-    yaw_inertia: Positive = Field(description="I_z, yaw moment of inertia about the CG [kg m^2]")
-    wheelbase: Positive = Field(description="L, front-to-rear axle distance [m]")
+    mass: Annotated[float, Field(ge=50, le=5000)] = Field(description="m, total mass [kg]")
+    yaw_inertia: Annotated[float, Field(ge=1, le=20_000)] = Field(
+        description="I_z, yaw moment of inertia about the CG [kg m^2]")
+    wheelbase: Annotated[float, Field(ge=0.5, le=6)] = Field(
+        description="L, front-to-rear axle distance [m]")
     weight_front: Fraction = Field(description="w_f, static front weight fraction [-]")
-    cg_height: Annotated[float, Field(ge=0)] = Field(description="h, CG height above ground [m]")
-    track_front: Positive = Field(description="t_f, front track [m]")
-    track_rear: Positive = Field(description="t_r, rear track [m]")
+    cg_height: Annotated[float, Field(ge=0, le=2)] = Field(
+        description="h, CG height above ground [m]")
+    track_front: Annotated[float, Field(ge=0.3, le=3)] = Field(description="t_f, front track [m]")
+    track_rear: Annotated[float, Field(ge=0.3, le=3)] = Field(description="t_r, rear track [m]")
     load_transfer_front: Optional[Fraction] = Field(
         default=None,
         description="lambda_f, share of the lateral load transfer taken by the front axle [-]; "
         "null means w_f (each axle transfers its own share)",
     )
     max_steer: SteerAngle = Field(description="delta_max, road-wheel steer limit [rad]")
-    max_steer_rate: Annotated[float, Field(gt=0)] = Field(
+    max_steer_rate: Annotated[float, Field(ge=0.01, le=50)] = Field(
         description="delta_rate_max, road-wheel steer-rate limit [rad/s]"
     )
     aero: Aero = Field(default_factory=Aero, description="aerodynamics (default: none) [-]")
@@ -112,11 +114,13 @@ class LinearLoadSensitivity(_Frozen):
     """D = F_z (mu_nom + k_mu (F_z - F_z,nom)/F_z,nom), Pacejka's PDY1/PDY2 form."""
 
     type: Literal["linear_load_sensitivity"]
-    mu_nom: Positive = Field(description="mu_nom, peak friction coefficient at F_z,nom [-]")
-    k_mu: Annotated[float, Field(le=0)] = Field(
+    mu_nom: Annotated[float, Field(ge=0.01, le=5)] = Field(
+        description="mu_nom, peak friction coefficient at F_z,nom [-]")
+    k_mu: Annotated[float, Field(ge=-5, le=0)] = Field(
         description="k_mu, load sensitivity of mu per unit relative load [-]; <= 0 (concave D)"
     )
-    fz_nom: Positive = Field(description="F_z,nom, nominal tyre load [N]")
+    fz_nom: Annotated[float, Field(ge=10, le=1e5)] = Field(
+        description="F_z,nom, nominal tyre load [N]")
     longitudinal_ratio: Annotated[float, Field(gt=0.2, le=3)] = Field(
         default=1.0, description="mu_x / mu_y, longitudinal over lateral grip: the friction "
         "ellipse's D_x = ratio x D(F_z) (free-speed manoeuvres) [-]")
@@ -145,7 +149,7 @@ class Dugoff(_Frozen):
     """The paper's lambda model with mu = D(F_z)/F_z and C_alpha = c_alpha F_z."""
 
     type: Literal["dugoff"]
-    cornering_stiffness: Positive = Field(
+    cornering_stiffness: Annotated[float, Field(ge=0.1, le=200)] = Field(
         description="c_alpha, cornering stiffness per unit load C_alpha/F_z [1/rad]"
     )
     slip_limit: SteerAngle = Field(description="largest allowed |alpha| [rad]")
@@ -320,9 +324,6 @@ class Transcription(_Frozen):
     )
 
 
-IpoptValue = Union[str, int, float]
-
-
 class Solver(_Frozen):
     max_iter: Annotated[int, Field(ge=1, le=100_000)] = Field(
         default=3000, description="IPOPT iteration limit per attempt [-]")
@@ -331,13 +332,14 @@ class Solver(_Frozen):
         description="IPOPT tol [-]; R_eff is a flat direction of the time objective: it is "
         "good to about 1e-6 relative at tol 1e-8 and to about 1e-8 at 1e-10",
     )
-    max_wall_time: Annotated[float, Field(gt=0, le=86_400)] = Field(
+    max_wall_time: Annotated[float, Field(ge=1, le=86_400)] = Field(
         default=60.0,
         description="wall-time limit of one IPOPT attempt [s]; hitting it is the status "
         "Maximum_WallTime_Exceeded, not a crash",
     )
     print_level: Annotated[int, Field(ge=0, le=12)] = 0
-    ipopt: dict[str, IpoptValue] = Field(
+    # any value here: config.ipopt.check says why an option or its value is refused
+    ipopt: dict[str, Any] = Field(
         default_factory=dict,
         description="further IPOPT options: only the algorithmic ones of config.ipopt.ALLOWED "
         "(docs/input.md), each typed and bounded")
@@ -398,7 +400,8 @@ def _from_pydantic(errors: list[dict], source: str) -> ProblemError:
                   if e["type"] in _TYPES and _walk(e["loc"])[0] == path]
         allowed = "must be " + " or ".join(dict.fromkeys(wanted))
     elif kind in _BOUNDS:
-        allowed = "must be " + _BOUNDS[kind].format(**{k: _fmt(v) for k, v in ctx.items()})
+        allowed = "must be " + (_range(owner, path[-1], node) or
+                                _BOUNDS[kind].format(**{k: _fmt(v) for k, v in ctx.items()}))
     elif kind == "extra_forbidden":
         allowed = "unknown key; allowed keys: " + ", ".join(owner.model_fields)
     elif kind == "missing":
@@ -448,6 +451,35 @@ def _label(member: Any) -> str:
     member = _bare(member)
     tag = getattr(member, "model_fields", {}).get("type")
     return get_args(tag.annotation)[0] if tag else getattr(member, "__name__", "")
+
+
+def _range(owner: Any, key: Any, node: Any) -> str | None:
+    """The whole allowed range of a bounded number with its unit (``>= 50 and <= 5000 kg``,
+    ``> 0 and < 1``), or None where there is no field (a list item) or no bound."""
+    field = owner.model_fields.get(key) if owner is not None else None
+    if field is None:
+        return None
+    bounds = {}
+    for constraint in [*field.metadata, *_metadata(field.annotation)]:
+        for name in ("gt", "ge", "lt", "le"):
+            if getattr(constraint, name, None) is not None:
+                bounds[name] = getattr(constraint, name)
+    found = re.search(r"\[([^\]]+)\]", field.description or "")
+    unit = f" {found.group(1)}" if found and found.group(1) != "-" else ""
+    parts = [_BOUNDS[kind].format(**{name: _fmt(bounds[name])})
+             for name, kind in (("gt", "greater_than"), ("ge", "greater_than_equal"),
+                                ("lt", "less_than"), ("le", "less_than_equal"))
+             if name in bounds]
+    return " and ".join(parts) + unit if parts else None
+
+
+def _metadata(annotation: Any) -> list:
+    """The constraints of an ``Annotated`` type (an Optional one's too)."""
+    for member in (get_args(annotation) if _is_union(annotation) else (annotation,)):
+        if get_origin(member) is Annotated:
+            return [m for arg in get_args(member)[1:]
+                    for m in (getattr(arg, "metadata", None) or [arg])]
+    return []
 
 
 def _fmt(v: Any) -> str:

@@ -7,7 +7,7 @@ import io
 from pathlib import Path
 
 from ..analysis.results import radius_ratio
-from ..output import dumps, write_all
+from ..output import dumps, write_run
 
 
 def report(problem_name: str, results: dict, verifications: dict | None = None,
@@ -42,8 +42,8 @@ def trajectory_csv(result) -> str:
 
 def write_solve(out: Path, summary: dict, results: dict, plot: bool) -> list[Path]:
     """``result.json``, ``trajectory_<model>.csv`` per solved model and (``plot``) the
-    figures into the existing directory ``out``, all of them or none
-    (``output.write_all``); returns the paths written."""
+    figures into the existing directory ``out``, all of them or none, with the manifest that
+    replaces the previous run's files (``output.write_run``); returns the paths written."""
     files = {out / "result.json": (dumps(summary) + "\n").encode()}
     for name, result in results.items():
         if result.trajectory:
@@ -51,13 +51,14 @@ def write_solve(out: Path, summary: dict, results: dict, plot: bool) -> list[Pat
     if plot:
         from . import plots  # matplotlib only when asked for
         files.update({out / name: png for name, png in plots.pngs(results).items()})
-    return write_all(files)
+    return write_run(out, files, "solve")
 
 
 def write_convergence(out: Path, summary: dict, studies: list, plot: bool) -> list[Path]:
-    """``convergence.json`` and (``plot``) ``convergence.png`` into ``out``, both or none."""
+    """``convergence.json`` and (``plot``) ``convergence.png`` into ``out``, both or none
+    (``output.write_run``)."""
     files = {out / "convergence.json": (dumps(summary) + "\n").encode()}
     if plot:
         from . import plots
         files[out / "convergence.png"] = plots.png(plots.convergence_figure(studies), dpi=90)
-    return write_all(files)
+    return write_run(out, files, "convergence")

@@ -8,24 +8,42 @@ from typing import Callable
 from ..models import PAIR, G
 from ..models.registry import FREE_PAIR
 
-PEAK_ROW = ("peak lateral accel.", "g", lambda r: f"{r.max_lateral_acceleration / G:.4f}")
+NO_VALUE = "—"
+"""The cell of a value that does not exist (None or nan): no braking, a failed level."""
+
+
+def number(value, spec: str = ".4f") -> str:
+    """``value`` formatted by ``spec``; :data:`NO_VALUE` for None or nan; a value that rounds
+    to zero without its sign (``0.0``, not ``-0.0``)."""
+    try:
+        if value is None or math.isnan(value):
+            return NO_VALUE
+    except TypeError:  # not a number: formatted as it is
+        pass
+    text = format(value, spec)
+    if text.startswith("-") and float(text) == 0:
+        text = text[1:]
+    return text
+
+
+PEAK_ROW = ("peak lateral accel.", "g", lambda r: number(r.max_lateral_acceleration / G))
 TAIL_ROWS = (
-    ("min wheel load", "N", lambda r: f"{r.min_wheel_load:.1f}"),
+    ("min wheel load", "N", lambda r: number(r.min_wheel_load, ".1f")),
     ("limited by", "", lambda r: r.limited_by),
     ("iterations", "", lambda r: str(r.iterations)),
-    ("build time", "s", lambda r: f"{r.build_time:.3f}"),
-    ("solve time", "s", lambda r: f"{r.solve_time:.3f}"),
+    ("build time", "s", lambda r: number(r.build_time, ".3f")),
+    ("solve time", "s", lambda r: number(r.solve_time, ".3f")),
 )
 """The last rows of both tables (U-turn and free speed): the limit and the solver's costs."""
 
 ROWS = (
     ("status", "", lambda r: r.status),
-    ("effective radius R_eff", "m", lambda r: f"{r.effective_radius:.4f}"),
-    ("steady-state radius", "m", lambda r: f"{r.steady_state_radius:.4f}"),
-    ("road width", "m", lambda r: f"{r.width:.4f}"),
-    ("final time", "s", lambda r: f"{r.final_time:.4f}"),
+    ("effective radius R_eff", "m", lambda r: number(r.effective_radius)),
+    ("steady-state radius", "m", lambda r: number(r.steady_state_radius)),
+    ("road width", "m", lambda r: number(r.width)),
+    ("final time", "s", lambda r: number(r.final_time)),
     PEAK_ROW,
-    ("steady-state lat. accel.", "g", lambda r: f"{r.steady_state_lateral_acceleration / G:.4f}"),
+    ("steady-state lat. accel.", "g", lambda r: number(r.steady_state_lateral_acceleration / G)),
     *TAIL_ROWS,
 )
 """One row per metric of a constant-speed U-turn ``Result``: label, unit, cell text."""
@@ -34,13 +52,13 @@ ROWS = (
 def _extra(key: str, scale: float = 1.0, digits: int = 4) -> Callable:
     def cell(r) -> str:
         value = r.extra.get(key, math.nan)
-        return f"{value * scale:.{digits}f}" if value is not None else "nan"
+        return number(None if value is None else value * scale, f".{digits}f")
     return cell
 
 
 FREE_ROWS = (
     ("status", "", lambda r: r.status),
-    ("final time", "s", lambda r: f"{r.final_time:.4f}"),
+    ("final time", "s", lambda r: number(r.final_time)),
     ("entry speed", "m/s", _extra("entry_speed", digits=3)),
     ("min speed", "m/s", _extra("min_speed", digits=3)),
     ("  at distance", "m", _extra("distance_of_min_speed", digits=2)),
@@ -63,15 +81,15 @@ def rows_of(results: dict) -> tuple:
 
 VERIFY_HEAD = (
     ("verification", "", lambda v: v.status),
-    ("re-int. max position dev.", "m", lambda v: f"{v.max_position_deviation:.3e}"),
-    ("re-int. max heading dev.", "rad", lambda v: f"{v.max_heading_deviation:.3e}"),
+    ("re-int. max position dev.", "m", lambda v: number(v.max_position_deviation, ".3e")),
+    ("re-int. max heading dev.", "rad", lambda v: number(v.max_heading_deviation, ".3e")),
 )
 """The first verification rows of both tables."""
 VERIFY_ROWS = (
     *VERIFY_HEAD,
-    ("re-int. final course err.", "rad", lambda v: f"{v.final_course_angle_error:.3e}"),
-    ("slip excess between nodes", "rad", lambda v: f"{v.violation('slip'):.2e}"),
-    ("load excess between nodes", "N", lambda v: f"{v.violation('wheel_load'):.2e}"),
+    ("re-int. final course err.", "rad", lambda v: number(v.final_course_angle_error, ".3e")),
+    ("slip excess between nodes", "rad", lambda v: number(v.violation('slip'), ".2e")),
+    ("load excess between nodes", "N", lambda v: number(v.violation('wheel_load'), ".2e")),
 )
 """Rows added by ``solve --verify`` (``analysis.verify.Verification``; nan: not measured)."""
 FREE_VERIFY_ROWS = (
@@ -179,11 +197,12 @@ def convergence_table(studies: list) -> str:
         lines.append(f"{'N':>6} {'status':>16} {'R_eff [m]':>12} {'T [s]':>12} {'iter':>6} "
                      f"{'solve [s]':>10} {'max defect':>11}")
         for level in s.levels:
-            radius = (f"{level.effective_radius:>12.6f}" if "effective_radius" in s.quantities
-                      else f"{'-':>12}")
+            radius = number(level.effective_radius if "effective_radius" in s.quantities
+                            else None, ".6f")
             lines.append(f"{level.intervals:>6} {level.status[:16]:>16} "
-                         f"{radius} {level.final_time:>12.6f} "
-                         f"{level.iterations:>6} {level.solve_time:>10.3f} {level.max_error:>11.2e}")
+                         f"{radius:>12} {number(level.final_time, '.6f'):>12} "
+                         f"{level.iterations:>6} {number(level.solve_time, '.3f'):>10} "
+                         f"{number(level.max_error, '.2e'):>11}")
         for q, label, unit in (("effective_radius", "R_eff", "m"), ("final_time", "T", "s")):
             if q not in s.quantities:
                 continue
@@ -191,9 +210,15 @@ def convergence_table(studies: list) -> str:
                 lines.append(f"  {label}: the same on every mesh ({s.extrapolated[q]:.6f} {unit}, "
                              "to the solver's tolerance): no order to observe")
                 continue
-            orders = ", ".join(f"{p:.2f}" for p in s.orders[q])
+            orders = ", ".join(number(p, ".2f") for p in s.orders[q])
+            levels = [level.intervals for level in s.levels]
+            why = [f"N = {levels[i]}, {levels[i + 1]}, {levels[i + 2]}: {reason}"
+                   for i, reason in enumerate(s.no_order.get(q, [])) if reason]
+            extrapolated = number(s.extrapolated[q], ".6f")
             lines.append(f"  {label}: observed orders {orders}; extrapolated "
-                         f"{s.extrapolated[q]:.6f} {unit}")
+                         + (f"{extrapolated} {unit}" if extrapolated != NO_VALUE else
+                            f"{NO_VALUE} (no usable order from the finest levels)"))
+            lines.extend(f"    no order at {line}" for line in why)
         if "final_time" not in s.mesh_independent and \
                 not all(math.isfinite(p) and p > 0 for p in s.orders["final_time"]):
             lines.append("  note: the orders of T are not all positive: the levels may sit on "
