@@ -29,7 +29,7 @@ def test_table_shows_both_models_and_the_ratio():
     out = proc.stdout
     assert "problem: nvf" in out
     assert "bicycle" in out and "four_wheel" in out
-    for label in ("effective radius R_eff [m]", "road width [m]", "final time [s]",
+    for label in ("effective radius R_eff [m]", "CG path width 2 R_eff [m]", "final time [s]",
                   "steady-state radius [m]", "peak lateral accel. [g]", "iterations",
                   "solve time [s]"):
         assert label in out

@@ -64,7 +64,7 @@ def test_a_non_converged_model_is_still_drawn(results, tmp_path):
     rough = dataclasses.replace(results["four_wheel"], success=False,
                                 status="Maximum_Iterations_Exceeded")
     fig = plots.trajectory_figure({"bicycle": results["bicycle"], "four_wheel": rough})
-    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]  # outside the axes
     assert any("Maximum_Iterations_Exceeded" in label for label in labels)
     check_pngs(plots.write_all({"four_wheel": rough}, tmp_path), tmp_path)
 

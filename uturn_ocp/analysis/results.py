@@ -54,6 +54,13 @@ class Result:
     extra: dict = field(default_factory=dict)  # the manoeuvre's own metrics beyond METRICS
     sensitivities: object = field(default=None, repr=False)
     """analysis.sensitivity.Sensitivities when asked for (``solve --sensitivities``)."""
+    fine: dict = field(default_factory=dict, repr=False)
+    """The solution on a fine grid between the nodes, from the collocation polynomials
+    (:func:`fine_sample`): the independent variable, states, algebraics and outputs, for
+    figures that must not draw chords between sparse nodes (the g-g diagram)."""
+    vehicle: dict = field(default_factory=dict, repr=False)
+    """What the figures draw of the car [SI]: ``a``, ``b`` (CG to the front and rear axle),
+    ``track_front``, ``track_rear``, ``max_steer``, ``max_steer_rate``."""
 
     @classmethod
     def failure(cls, problem: str, model: str, status: str, message: str,
@@ -138,7 +145,38 @@ def result_of(solution: Solution) -> Result:
                   trajectory=traj, mesh=s.transcription.control_mesh(s.w, s.P), warm=s.warm,
                   grip_table=grip_table_range(problem, traj), units=units(s.transcription),
                   extra=size, road=geometry(problem) if problem.manoeuvre.type in FREE_SPEED
-                  else None, **known)
+                  else None, fine=fine_sample(s), vehicle=vehicle_of(problem), **known)
+
+
+FINE_PER_INTERVAL = 8
+"""Samples per collocation interval of :func:`fine_sample`."""
+
+
+def fine_sample(solution: Solution, per_interval: int = FINE_PER_INTERVAL) -> dict:
+    """The solution at ``per_interval`` evenly spaced points of every interval (and the end)
+    from its collocation polynomials (``transcription.Polynomial``: states and algebraics
+    interpolated, controls held), with the model outputs evaluated there: named columns
+    like ``Transcription.sample``'s, without the controls, and ``interval``, the interval
+    of each sample (the algebraics and outputs may jump between intervals, where the
+    controls do)."""
+    tr, poly = solution.transcription, solution.polynomial()
+    h = np.diff(poly.t_mesh)
+    local = np.arange(per_interval) / per_interval
+    t = np.r_[(poly.t_mesh[:-1, None] + h[:, None] * local[None, :]).ravel(), poly.T]
+    X, Z, U = poly.state(t), poly.algebraic(t), poly.control(t)
+    model = tr.model
+    out = model.evaluate(X, U, Z, tr.model_parameters(solution.P))
+    interval = np.r_[np.repeat(np.arange(poly.intervals), per_interval), poly.intervals - 1]
+    return {tr.ocp.horizon.variable: t, "interval": interval, **model.x.columns(X),
+            **model.z.columns(Z), **model.y.columns(out["y"])}
+
+
+def vehicle_of(problem) -> dict:
+    """The car's geometry and steering limits the figures draw (:attr:`Result.vehicle`)."""
+    v = problem.vehicle
+    return {"a": (1 - v.weight_front) * v.wheelbase, "b": v.weight_front * v.wheelbase,
+            "track_front": v.track_front, "track_rear": v.track_rear,
+            "max_steer": v.max_steer, "max_steer_rate": v.max_steer_rate}
 
 
 def units(transcription) -> dict:

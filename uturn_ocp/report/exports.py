@@ -60,5 +60,5 @@ def write_convergence(out: Path, summary: dict, studies: list, plot: bool) -> li
     files = {out / "convergence.json": (dumps(summary) + "\n").encode()}
     if plot:
         from . import plots
-        files[out / "convergence.png"] = plots.png(plots.convergence_figure(studies), dpi=90)
+        files[out / "convergence.png"] = plots.png(plots.convergence_figure(studies), dpi=110)
     return write_run(out, files, "convergence")

@@ -23,21 +23,16 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..analysis.results import Result
-from ..models import G, WHEELS, registry
-
-_WHEEL_STYLE = {"fl": dict(color="tab:blue", linestyle="-", linewidth=2.2),
-                "fr": dict(color="tab:cyan", linestyle="--", linewidth=1.4),
-                "rl": dict(color="tab:red", linestyle="-", linewidth=2.2),
-                "rr": dict(color="tab:purple", linestyle="--", linewidth=1.4)}
+from ..models import G, WHEELS
+from .plots import model_colour as _colour, model_style, outside_legend, wheel_style
 
 
 def _drawable(results: dict) -> dict:
     return {n: r for n, r in results.items() if r.trajectory and len(r.trajectory.get("s", ()))}
 
 
-def _colour(name: str, index: int) -> str:
-    """The registry's colour of a model (Cn for others), as in ``plots``."""
-    return registry.info(name).colour if name in registry.names() else f"C{index + 2}"
+def _style(name: str, r: Result, index: int) -> dict:
+    return model_style(name, index, r.success, len(r.trajectory["s"]))
 
 
 def _label(name: str, r: Result) -> str:
@@ -51,39 +46,63 @@ def _shade_arc(ax, r: Result) -> None:
         ax.axvspan(road.arc_start, road.arc_end, color="0.9", zorder=0, label="arc")
 
 
+STRAIGHT_ASPECT = 0.25
+"""Height over width of the acceleration run's path panel: a 75 m by 3.5 m road drawn to
+scale is a thin line, so its lateral axis is stretched (and says so)."""
+
+
 def path_figure(results: dict) -> Figure:
+    """The road (edges, centre line, the CG's limits), each model's CG path with where braking
+    starts, and the direction of travel. A road with an arc is drawn to scale; a straight
+    (the acceleration run) with its lateral axis stretched."""
     drawn = _drawable(results)
     road = next((r.road for r in drawn.values() if r.road is not None), None)
-    if road is not None:
+    straight = road is not None and road.arc_angle == 0
+    if road is not None and not straight:
         x0, y0 = road.xy(np.linspace(0.0, road.length, 400), np.zeros(400))
         aspect = (np.ptp(y0) + road.width) / max(np.ptp(x0) + road.width, 1e-9)
     else:
-        aspect = 0.5
-    fig = Figure(figsize=(10, float(np.clip(10 * aspect, 3.5, 10)) + 1.2), layout="constrained")
+        aspect = STRAIGHT_ASPECT
+    fig = Figure(figsize=(10, float(np.clip(10 * aspect, 3.5, 10)) + 2.0), layout="constrained")
     ax = fig.subplots()
     if road is not None:
         s = np.linspace(0.0, road.length, 800)
         half = road.n_max  # the CG's limits: the footprint on the road
-        for n, style in ((0.0, dict(color="0.6", linestyle="-.", linewidth=0.8)),
-                         (half, dict(color="0.4", linestyle=":", linewidth=1.0)),
+        for n, style in ((0.0, dict(color="0.6", linestyle="-.", linewidth=0.8,
+                                    label="road centre line")),
+                         (half, dict(color="0.4", linestyle=":", linewidth=1.0,
+                                     label="the CG's limits (footprint on the road)")),
                          (-half, dict(color="0.4", linestyle=":", linewidth=1.0))):
             ax.plot(*road.xy(s, np.full_like(s, n)), **style)
-        for n in (road.width / 2, -road.width / 2):
-            ax.plot(*road.xy(s, np.full_like(s, n)), color="k", linewidth=1.6)
+        for k, n in enumerate((road.width / 2, -road.width / 2)):
+            ax.plot(*road.xy(s, np.full_like(s, n)), color="k", linewidth=1.6,
+                    label="road edges" if k == 0 else None)
+        # the direction of travel: an arrow along the centre line near the start
+        ends = 0.02 * road.length + np.array([0.0, min(4.0, 0.08 * road.length)])
+        (xa, xb), (ya, yb) = road.xy(ends, np.zeros(2))
+        ax.annotate("", xy=(xb, yb), xytext=(xa, ya),
+                    arrowprops=dict(arrowstyle="-|>", color="0.2", lw=1.5), zorder=6)
+        ax.plot([], [], color="0.2", marker=r"$\rightarrow$", markersize=12, linestyle="none",
+                label="direction of travel")
     for i, (name, r) in enumerate(drawn.items()):
         t = r.trajectory
         x, y = road.xy(t["s"], t["n"]) if road is not None else (t["s"], t["n"])
-        ax.plot(x, y, color=_colour(name, i), linewidth=2, label=_label(name, r))
+        ax.plot(x, y, label=_label(name, r), **_style(name, r, i))
         start = r.extra.get("braking_start")
         if start is not None and np.isfinite(start):
             k = int(np.argmin(np.abs(t["s"] - start)))
-            ax.plot(x[k], y[k], "v", color=_colour(name, i), markersize=9)
-    ax.set_aspect("equal")
+            ax.plot(x[k], y[k], "v", color=_colour(name, i), markersize=9, zorder=7,
+                    label=f"{name}: braking starts")
+    if straight:
+        ax.set_aspect("auto")
+        ax.set_ylabel("y [m] (stretched: not to scale)")
+    else:
+        ax.set_aspect("equal")
+        ax.set_ylabel("y [m]")
     ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize="small", title="CG path (v: braking starts)")
-    fig.suptitle("path on the road (black: road edges, dotted: the CG's limits)")
+    outside_legend(fig, ax, ncol=3)
+    fig.suptitle("path of the CG on the road")
     return fig
 
 
@@ -92,12 +111,10 @@ def speed_figure(results: dict) -> Figure:
     top, bottom = fig.subplots(2, 1, sharex=True)
     drawn = _drawable(results)
     for i, (name, r) in enumerate(drawn.items()):
-        t, c = r.trajectory, _colour(name, i)
-        top.plot(t["s"], t["V"], color=c, linewidth=2, label=_label(name, r))
-        if "F_drive" in t:
-            bottom.plot(t["s"], t["F_drive"], color=c, linewidth=1.8, label=f"{name} drive")
-            bottom.plot(t["s"], -t["F_brake"], color=c, linewidth=1.8, linestyle="--",
-                        label=f"{name} brake (-)")
+        t, style = r.trajectory, _style(name, r, i)
+        top.plot(t["s"], t["V"], label=_label(name, r), **style)
+        if "F_drive" in t:  # drive and brake share the model's line: brake is negative
+            bottom.plot(t["s"], t["F_drive"] - t["F_brake"], label=_label(name, r), **style)
     if drawn:
         first = next(iter(drawn.values()))
         _shade_arc(top, first)
@@ -107,9 +124,20 @@ def speed_figure(results: dict) -> Figure:
     bottom.set_xlabel("distance along the road s [m]")
     for ax in (top, bottom):
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="best", fontsize="small")
+    outside_legend(fig, top, bottom, ncol=3)
     fig.suptitle("speed and longitudinal forces vs distance")
     return fig
+
+
+def _by_interval(samples: dict) -> tuple:
+    """a_y, a_x [g] of the fine samples (``Result.fine``) with a break between intervals: the
+    accelerations jump where the controls do, and a chord across a jump is no state the car
+    was in."""
+    ay, ax = samples["ay"] / G, samples["ax"] / G
+    if "interval" not in samples:
+        return ay, ax
+    cut = np.flatnonzero(np.diff(samples["interval"])) + 1
+    return np.insert(ay, cut, np.nan), np.insert(ax, cut, np.nan)
 
 
 def gg_figure(results: dict) -> Figure:
@@ -118,8 +146,12 @@ def gg_figure(results: dict) -> Figure:
     drawn = _drawable(results)
     for i, (name, r) in enumerate(drawn.items()):
         t = r.trajectory
-        ax.plot(t["ay"] / G, t["ax"] / G, ".-", color=_colour(name, i), markersize=3,
-                linewidth=1, label=_label(name, r))
+        style = _style(name, r, i)
+        style.pop("marker", None), style.pop("markevery", None)
+        ax.plot(*_by_interval(r.fine if "ay" in r.fine else t), label=_label(name, r), **style)
+        ax.plot(t["ay"] / G, t["ax"] / G, "o" if i == 0 else "s", color=style["color"],
+                markersize=2.5, linestyle="none", zorder=style["zorder"],
+                label=f"{name}: collocation points")
     for r in drawn.values():
         t = r.trajectory
         if all(f"D_{w}" in t for w in WHEELS):
@@ -132,7 +164,7 @@ def gg_figure(results: dict) -> Figure:
     ax.set_ylabel("longitudinal acceleration a_x [g]")
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower left", fontsize="small")
+    outside_legend(fig, ax, ncol=2)
     fig.suptitle("g-g diagram (body axes)")
     return fig
 
@@ -145,13 +177,13 @@ def ellipse_use_figure(results: dict) -> Figure:
     for ax, (name, r) in zip(axes, drawn.items()):
         t = r.trajectory
         for w in WHEELS:
-            ax.plot(t["s"], t[f"grip_{w}"], label=w, **_WHEEL_STYLE[w])
-        ax.axhline(1.0, color="k", linestyle=":", linewidth=1.2)
+            ax.plot(t["s"], t[f"grip_{w}"], label=w, **wheel_style(w, len(t["s"])))
+        ax.axhline(1.0, color="k", linestyle=":", linewidth=1.2, label="limit 1.0")
         _shade_arc(ax, r)
         ax.set_title(_label(name, r))
         ax.set_ylabel("ellipse use [-]")
         ax.grid(True, alpha=0.3)
-    axes[0].legend(loc="lower right", fontsize="small", ncol=5)
+    outside_legend(fig, axes[0], ncol=6)
     axes[-1].set_xlabel("distance along the road s [m]")
     fig.suptitle("friction-ellipse use per tyre")
     return fig

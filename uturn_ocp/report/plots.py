@@ -56,12 +56,23 @@ def model_label(name: str) -> str:
     """How figures name a model (the registry's label)."""
     return registry.info(name).label if name in registry.names() else name
 
-_WHEEL_STYLE = {"fl": dict(color="tab:blue", linestyle="-", linewidth=2.4),
-                "fr": dict(color="tab:cyan", linestyle="--", linewidth=1.5),
-                "rl": dict(color="tab:red", linestyle="-", linewidth=2.4),
-                "rr": dict(color="tab:purple", linestyle="--", linewidth=1.5)}
-"""Per-tyre line style: the axle sets the colour family; right tyres are thin and dashed so a
-right tyre that coincides with its left one (the bicycle, equal slips) still shows both."""
+WHEEL_STYLE = {"fl": dict(color="tab:blue", linestyle="-", linewidth=2.8, zorder=2),
+               "fr": dict(color="tab:cyan", linestyle="--", linewidth=1.4, marker="o",
+                          markersize=3.5, zorder=3),
+               "rl": dict(color="tab:red", linestyle="-", linewidth=2.8, zorder=2),
+               "rr": dict(color="tab:purple", linestyle="--", linewidth=1.4, marker="s",
+                          markersize=3.5, zorder=3)}
+"""Per-tyre line style: the axle sets the colour family; right tyres are thin, dashed and
+marked over their left ones, so a right tyre that coincides with its left one (the bicycle:
+equal loads and slips) still shows both."""
+
+
+def wheel_style(wheel: str, points: int) -> dict:
+    """:data:`WHEEL_STYLE` with about 15 markers over ``points`` samples."""
+    style = dict(WHEEL_STYLE[wheel])
+    if "marker" in style:
+        style["markevery"] = max(1, points // 15)
+    return style
 
 _WHEEL_NAMES = {"fl": "front left", "fr": "front right", "rl": "rear left", "rr": "rear right"}
 
@@ -74,9 +85,39 @@ def _drawable(results: dict[str, Result]) -> dict[str, Result]:
             if r.trajectory and len(r.trajectory.get("t", ())) > 0}
 
 
+MODEL_LINES = ({"linestyle": "-", "linewidth": 2.6},
+               {"linestyle": "--", "linewidth": 1.6, "marker": "o", "markersize": 3.5})
+"""How the first and the second model of a figure are drawn: a thick solid line under a thin
+dashed one with markers, so two models whose lines coincide both stay visible."""
+
+
+def model_style(name: str, index: int, success: bool = True, points: int = 0) -> dict:
+    """Line keywords of a model in any figure: its colour, its place's line (MODEL_LINES;
+    ``points`` samples get about 15 markers), dotted when the solver did not converge."""
+    style = {"color": model_colour(name, index), "zorder": 2 + index,
+             **MODEL_LINES[min(index, len(MODEL_LINES) - 1)]}
+    if "marker" in style:
+        style["markevery"] = max(1, points // 15)
+    if not success:
+        style["linestyle"] = ":"
+    return style
+
+
 def _style(name: str, result: Result, index: int) -> dict:
-    """Line keywords of a model: its colour, dashed when the solver did not converge."""
-    return {"color": model_colour(name, index), "linestyle": "-" if result.success else "--"}
+    return model_style(name, index, result.success, len(result.trajectory.get("t", ())))
+
+
+def outside_legend(fig: Figure, *axes, ncol: int = 3, **kwargs) -> None:
+    """One legend of the labelled lines of ``axes`` below the panels, outside every data
+    area."""
+    entries = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels()):
+            entries.setdefault(label, handle)  # a model drawn in two panels: listed once
+    labels, handles = list(entries), list(entries.values())
+    if handles:
+        fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize="small",
+                   **kwargs)
 
 
 def _label(name: str, result: Result) -> str:
@@ -121,13 +162,13 @@ def _wheel_panels(results: dict[str, Result], per_wheel: Callable[[Result], dict
         values = per_wheel(result)
         for w in WHEELS:
             ax.plot(result.trajectory["t"], values[w], label=f"{w} ({_WHEEL_NAMES[w]})",
-                    **_WHEEL_STYLE[w])
+                    **wheel_style(w, len(result.trajectory["t"])))
         if reference is not None:
             ax.axhline(reference[0], color="k", linestyle=":", linewidth=1.2, label=reference[1])
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-    if panels:  # the same tyres in every panel: one legend, on the top panel
-        panels[0][0].legend(loc="best", fontsize="small", ncol=3, framealpha=0.9)
+    if panels:  # the same tyres in every panel: one legend, below them all
+        outside_legend(fig, panels[0][0], ncol=5)
     return fig
 
 
@@ -148,28 +189,97 @@ def target_heading(results: dict[str, Result]) -> float | None:
 
 # --- figures ---------------------------------------------------------------------------------
 
+MARK_EVERY = 0.5
+"""Time between the marks along a U-turn path [s]."""
+OUTLINES = 5
+"""Car outlines drawn along a U-turn path (at equal times, start and end included)."""
+
+
+def wheel_positions(result: Result) -> dict:
+    """{wheel: (x, y)} of every tyre centre at the samples [m] (empty without the car's
+    geometry, ``Result.vehicle``)."""
+    v, t = result.vehicle, result.trajectory
+    if not v:
+        return {}
+    c, s = np.cos(t["psi"]), np.sin(t["psi"])
+    out = {}
+    for w in WHEELS:
+        along = v["a"] if w[0] == "f" else -v["b"]
+        half = (v["track_front"] if w[0] == "f" else v["track_rear"]) / 2
+        side = half if w[1] == "l" else -half
+        out[w] = (t["x"] + along * c - side * s, t["y"] + along * s + side * c)
+    return out
+
+
+def _outline(ax, result: Result, t_at: float, colour: str) -> None:
+    """The car's footprint (axles and track) at time ``t_at``, heading ``psi``."""
+    v, t = result.vehicle, result.trajectory
+    x, y, psi = (np.interp(t_at, t["t"], t[k]) for k in ("x", "y", "psi"))
+    half = max(v["track_front"], v["track_rear"]) / 2
+    corners = np.array([[v["a"], half], [v["a"], -half], [-v["b"], -half], [-v["b"], half],
+                        [v["a"], half]])
+    c, s = np.cos(psi), np.sin(psi)
+    ax.plot(x + corners[:, 0] * c - corners[:, 1] * s, y + corners[:, 0] * s + corners[:, 1] * c,
+            color=colour, linewidth=0.9, alpha=0.8, zorder=1)
+    ax.plot([x + v["a"] * c, x + (v["a"] + 0.35) * c], [y + v["a"] * s, y + (v["a"] + 0.35) * s],
+            color=colour, linewidth=0.9, alpha=0.8, zorder=1)  # the nose: which way it faces
+
+
 def trajectory_figure(results: dict[str, Result]) -> Figure:
-    """Path y vs x of every model overlaid on equal axes; start (o) and end (x) marked."""
-    fig = Figure(figsize=(8, 7), layout="constrained")
+    """The path of the CG of every model on equal axes, with marks every MARK_EVERY s, the
+    car's outline at a few instants, the outer front wheel's track and the road the turn
+    needs (the band between the outermost tyre centres, dashed); start (o) and end (x)."""
+    fig = Figure(figsize=(8, 7.5), layout="constrained")
     ax = fig.subplots()
     drawable = _drawable(results)
+    y_lo, y_hi = [], []
     for i, (name, result) in enumerate(drawable.items()):
-        x, y = result.trajectory["x"], result.trajectory["y"]
+        traj = result.trajectory
+        x, y, t = traj["x"], traj["y"], traj["t"]
         style = _style(name, result, i)
         ax.plot(x, y, label=_label(name, result), **style)
         ax.plot(x[-1], y[-1], marker="x", markersize=9, color=style["color"], linestyle="none")
+        marks = np.arange(MARK_EVERY, t[-1], MARK_EVERY)
+        ax.plot(np.interp(marks, t, x), np.interp(marks, t, y), "|" if i else "_",
+                color=style["color"], markersize=10, markeredgewidth=1.5, linestyle="none")
+        if i == len(drawable) - 1:
+            for m in marks[1::2]:  # every second mark numbered, on the last model only
+                ax.annotate(f"{m:g} s", (np.interp(m, t, x), np.interp(m, t, y)),
+                            textcoords="offset points", xytext=(6, 4), fontsize=7,
+                            color=style["color"])
+        wheels = wheel_positions(result)
+        if wheels:
+            left_turn = result.heading_change >= 0
+            outer = wheels["fr" if left_turn else "fl"]
+            ax.plot(*outer, color=style["color"], linewidth=0.9, linestyle="-.", alpha=0.9,
+                    label=f"{model_label(name)}: outer front wheel")
+            for t_at in np.linspace(0.0, t[-1], OUTLINES):
+                _outline(ax, result, t_at, style["color"])
+            all_y = np.concatenate([wy for _, wy in wheels.values()])
+            y_lo.append(all_y.min())
+            y_hi.append(all_y.max())
     if drawable:
         first = next(iter(drawable.values())).trajectory
         ax.plot(first["x"][0], first["y"][0], marker="o", markersize=8, color="k",
                 linestyle="none", label="start", zorder=5)
         ax.plot([], [], marker="x", color="grey", linestyle="none", label="end")
-        # below the axes: inside, any corner can hide part of some turn's path
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), ncol=2)
+        ax.plot([], [], marker="_", color="grey", linestyle="none", markersize=10,
+                label=f"every {MARK_EVERY:g} s")
+        if y_lo:
+            for edge in (min(y_lo), max(y_hi)):
+                ax.axhline(edge, color="0.3", linestyle="--", linewidth=1.0)
+            ax.plot([], [], color="0.3", linestyle="--",
+                    label=f"band of the tyre centres: {max(y_hi) - min(y_lo):.2f} m")
+        # outside the axes: inside, any corner can hide part of some turn's path
+        outside_legend(fig, ax, ncol=2)
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.grid(True, alpha=0.3)
-    return _finish(fig, "U-turn path of the CG")
+    speed = next((math.sqrt(r.steady_state_radius * r.steady_state_lateral_acceleration)
+                  for r in drawable.values() if math.isfinite(r.steady_state_radius)), None)
+    return _finish(fig, "U-turn path of the CG, the car's outline and its outer front wheel"
+                   + (f"\n(constant speed V = {speed:.3g} m/s)" if speed is not None else ""))
 
 
 def steering_figure(results: dict[str, Result]) -> Figure:
@@ -181,8 +291,15 @@ def steering_figure(results: dict[str, Result]) -> Figure:
     top.set_ylabel("road-wheel steer angle δ [deg]")
     bottom.set_ylabel("steer rate dδ/dt [rad/s]")
     bottom.set_xlabel("time t [s]")
+    limits = next((r.vehicle for r in _drawable(results).values() if r.vehicle), None)
+    if limits:
+        for sign in (1, -1):
+            top.axhline(sign * math.degrees(limits["max_steer"]), color="k", linestyle=":",
+                        linewidth=1.2, label="steer limit" if sign > 0 else None)
+            bottom.axhline(sign * limits["max_steer_rate"], color="k", linestyle=":",
+                           linewidth=1.2, label="steer-rate limit" if sign > 0 else None)
     if _drawable(results):
-        top.legend(loc="best")
+        outside_legend(fig, top, bottom, ncol=4)
     return _finish(fig, "Steering")
 
 
@@ -199,7 +316,7 @@ def course_angle_figure(results: dict[str, Result], heading_change: float | None
         ax.axhline(math.degrees(target), color="k", linestyle="--", linewidth=1.2,
                    label=f"target heading change {math.degrees(target):.1f} deg")
     if _drawable(results):
-        ax.legend(loc="best")
+        outside_legend(fig, ax, ncol=3)
     ax.set_xlabel("time t [s]")
     ax.set_ylabel("course angle χ = ψ + β [deg]")
     return _finish(fig, "Course angle (direction of the CG velocity)")
@@ -275,43 +392,59 @@ def save(fig: Figure, path: Path, dpi: int = DPI) -> Path:
 
 
 def convergence_figure(studies: list) -> Figure:
-    """|Q_N - Q_extrapolated| against N (log-log) for T and R_eff (where the manoeuvre defines
-    it) of each ``analysis.convergence.Study``, with reference slopes 1 and 2, and the IPOPT
-    solve time against N."""
+    """|Q_N - Q_ref| against N (log-log) for T and R_eff (where the manoeuvre defines it) of
+    each ``analysis.convergence.Study``, with reference slopes 1 and 2, and the IPOPT solve
+    time against N. Q_ref is the Richardson-extrapolated limit where there is one, else the
+    finest level (the legend says which: a quantity without a usable order has no
+    extrapolation)."""
     from matplotlib.ticker import NullFormatter
 
     from ..analysis.convergence import QUANTITIES
 
-    titles = {"final_time": ("|T(N) - T extrapolated|", "s"),
-              "effective_radius": ("|R_eff(N) - R_eff extrapolated|", "m")}
+    titles = {"final_time": ("final time T: |T(N) - T_ref|", "s"),
+              "effective_radius": ("effective radius: |R_eff(N) - R_eff,ref|", "m")}
     shown = [q for q in QUANTITIES if any(q in s.quantities for s in studies)]
-    fig = Figure(figsize=(4.4 * (len(shown) + 1), 4), layout="constrained")
-    axes = fig.subplots(1, len(shown) + 1)
+    panels = len(shown) + 1
+    cols = 2 if panels > 1 else 1
+    rows = math.ceil(panels / cols)
+    fig = Figure(figsize=(6.2 * cols, 4.6 * rows + 0.6), layout="constrained")
+    grid = np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel())
+    axes = list(grid[:panels])
+    for extra in grid[panels:]:
+        extra.remove()
     for i, s in enumerate(studies):
         colour = model_colour(s.model, i)
         N = np.array([level.intervals for level in s.levels], float)
         for ax, q in zip(axes[:-1], shown):
             values = np.array([getattr(level, q) for level in s.levels], float)
-            limit = s.extrapolated[q] if math.isfinite(s.extrapolated[q]) else values[-1]
+            if math.isfinite(s.extrapolated.get(q, math.nan)):
+                limit, against = s.extrapolated[q], "extrapolated limit"
+            else:
+                limit, against = values[-1], f"finest level N = {int(N[-1])} (no order)"
             err = np.abs(values - limit)
             keep = err > 0
-            ax.loglog(N[keep], err[keep], "o-", color=colour, label=s.model)
+            ax.loglog(N[keep], err[keep], "o-", color=colour, markersize=6, linewidth=1.8,
+                      label=f"{model_label(s.model)} vs {against}")
         axes[-1].loglog(N, [level.solve_time for level in s.levels], "o-", color=colour,
-                        label=s.model)
+                        markersize=6, linewidth=1.8, label=model_label(s.model))
     if studies:
         N = np.array([studies[0].levels[0].intervals, studies[0].levels[-1].intervals], float)
         for ax in axes[:-1]:
+            if not ax.get_lines():
+                continue
             top = ax.get_ylim()[1]
             for p, style in ((1, ":"), (2, "--")):
-                ax.loglog(N, top * (N / N[0]) ** -p, "k" + style, lw=0.8, label=f"slope -{p}")
+                ax.loglog(N, top * (N / N[0]) ** -p, "k" + style, lw=1.0, label=f"slope -{p}")
     levels = sorted({level.intervals for s in studies for level in s.levels})
     for ax, (title, unit) in zip(axes, [titles[q] for q in shown] + [("IPOPT solve time", "s")]):
         ax.set_xticks(levels, [str(n) for n in levels])  # the levels, not log-minor labels
         ax.xaxis.set_minor_formatter(NullFormatter())
-        ax.set_title(title)
-        ax.set_xlabel("intervals N [-]")
-        ax.set_ylabel(f"[{unit}]")
+        ax.set_title(title, fontsize=12)
+        ax.set_xlabel("intervals N [-]", fontsize=11)
+        ax.set_ylabel(f"[{unit}]", fontsize=11)
+        ax.tick_params(labelsize=10)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(f"mesh convergence: {studies[0].problem}" if studies else "mesh convergence")
+        ax.legend(fontsize=9)
+    fig.suptitle(f"mesh convergence: {studies[0].problem}" if studies else "mesh convergence",
+                 fontsize=13)
     return fig

@@ -2,8 +2,9 @@
 
 The metric is the U-turn's R_eff, or for a free-speed manoeuvre (hairpin, skidpad,
 acceleration: no R_eff) the final time T. One swept axis: the metric of each model against the
-swept value (for R_eff with the model's steady-state radius V^2/a_y,max dashed in the same
-colour), and the four-wheel/bicycle ratio on a second panel. Two axes: filled contour maps of
+swept value (for R_eff with the model's steady-state radius V^2/a_y,max dotted in the same
+colour), the four-wheel/bicycle ratio on a second panel and, for R_eff, the objective T on a
+third; points whose candidates reached different optima are ringed. Two axes: filled contour maps of
 the metric per model and of the ratio. In both, points where a wheel lifted (so load
 transfer, not grip, bounded the turn) are marked, and points that did not solve are crossed
 out.
@@ -20,7 +21,7 @@ from ..config.schema import unit_of
 from ..models import PAIR, registry
 from ..studies import SweepResult, radius_ratios, time_ratios
 from ..studies.run import time_pair
-from .plots import model_colour, model_label, save
+from .plots import model_colour, model_label, model_style, save
 
 
 @dataclass(frozen=True)
@@ -67,49 +68,64 @@ def _numeric(values) -> bool:
 
 def line_figure(result: SweepResult) -> Figure:
     """The metric (solid; R_eff with the steady-state radius dashed) vs the one swept value,
-    per model; the four-wheel/bicycle ratio below when both models of the pair ran."""
+    per model; for R_eff also the objective, the final time T, on its own panel; the
+    four-wheel/bicycle ratio below when both models of the pair ran. Points where the
+    candidates reached different optima are ringed (the best is kept), points where a wheel
+    lifted are boxed, points that did not solve are dotted verticals."""
     (key,) = result.keys
     metric = metric_of(result)
     both = set(metric.pair(result)) <= set(result.models)
-    fig = Figure(figsize=(8, 7 if both else 5), layout="constrained")
-    axes = fig.subplots(2 if both else 1, 1, sharex=True, squeeze=False)[:, 0]
+    panels = [metric] + ([TIME] if metric is RADIUS else [])
+    rows = len(panels) + both
+    fig = Figure(figsize=(9, 2.9 * rows + 1.2), layout="constrained")
+    axes = list(fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0])
+    # the metric on top, its ratio below it, the objective T last
+    ratio_ax = axes.pop(1) if both else None
     values = sorted({r[key] for r in result.rows}, key=lambda v: (str(type(v)), v))
     numeric = _numeric(values)
     position = (lambda v: v) if numeric else (lambda v: values.index(v))
-    ax = axes[0]
-    for model in result.models:
-        rows = _rows(result, model)
-        ok = [r for r in rows if r["success"]]
-        x = [position(r[key]) for r in ok]
-        colour = model_colour(model)
-        ax.plot(x, [r[metric.column] for r in ok], "o-", color=colour, markersize=4,
-                label=f"{model_label(model)} {metric.short} (optimal)")
-        if metric.reference:
-            ax.plot(x, [r[metric.reference] for r in ok], "--", color=colour, linewidth=1,
-                    label=f"{model_label(model)} steady-state V²/a_y,max")
-        lifted = [r for r in ok if r["limited_by"] == "wheel_lift"]
-        if lifted:
-            ax.plot([position(r[key]) for r in lifted], [r[metric.column] for r in lifted],
-                    "s", markersize=9, markerfacecolor="none", markeredgecolor="k",
-                    label=f"{model_label(model)}: wheel lift bounds the turn")
-        failed = [r for r in rows if not r["success"]]
-        for r in failed:
-            ax.axvline(position(r[key]), color=colour, linestyle=":", linewidth=1)
-        if failed:
-            ax.plot([], [], ":", color=colour, label=f"{model_label(model)}: not solved")
-    ax.set_ylabel(metric.label)
-    ax.legend(loc="best", fontsize=8)
-    ax.grid(alpha=0.3)
+    for ax, shown in zip(axes, panels):
+        for index, model in enumerate(result.models):
+            rows_ = _rows(result, model)
+            ok = [r for r in rows_ if r["success"]]
+            x = [position(r[key]) for r in ok]
+            style = model_style(model, index, points=len(ok))
+            style.update(marker="o" if index == 0 else "s", markevery=1, markersize=4)
+            ax.plot(x, [r[shown.column] for r in ok],
+                    label=f"{model_label(model)} {shown.short} (optimal)", **style)
+            if shown.reference:
+                ax.plot(x, [r[shown.reference] for r in ok], ":", color=style["color"],
+                        linewidth=1, label=f"{model_label(model)} steady-state V²/a_y,max")
+            lifted = [r for r in ok if r["limited_by"] == "wheel_lift"]
+            if lifted:
+                ax.plot([position(r[key]) for r in lifted], [r[shown.column] for r in lifted],
+                        "s", markersize=9, markerfacecolor="none", markeredgecolor="k",
+                        label=f"{model_label(model)}: wheel lift bounds the turn")
+            split = [r for r in ok if r.get("optima", 1) > 1]
+            if split:
+                ax.plot([position(r[key]) for r in split], [r[shown.column] for r in split],
+                        "o", markersize=12, markerfacecolor="none", markeredgecolor="r",
+                        markeredgewidth=1.4, zorder=6,
+                        label=f"{model_label(model)}: candidates disagreed (best kept)")
+            failed = [r for r in rows_ if not r["success"]]
+            for r in failed:
+                ax.axvline(position(r[key]), color=style["color"], linestyle=":", linewidth=1)
+            if failed:
+                ax.plot([], [], ":", color=style["color"], label=f"{model_label(model)}: not solved")
+        ax.set_ylabel(f"{shown.short} {shown.label}")
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, borderaxespad=0)
+        ax.grid(alpha=0.3)
     if both:
         ratio = _ratios(result, metric)
         x = [position(v) for v in ratio]
-        axes[1].plot(x, list(ratio.values()), "o-", color="k", markersize=4)
-        axes[1].axhline(1.0, color="0.5", linewidth=0.8)
-        axes[1].set_ylabel(f"{metric.short} four-wheel / bicycle [-]")
-        axes[1].grid(alpha=0.3)
-    axes[-1].set_xlabel(axis_label(key))
+        ratio_ax.plot(x, list(ratio.values()), "o-", color="k", markersize=4)
+        ratio_ax.axhline(1.0, color="0.5", linewidth=0.8)
+        ratio_ax.set_ylabel(f"{metric.short} four-wheel / bicycle [-]")
+        ratio_ax.grid(alpha=0.3)
+    bottom = fig.axes[-1]
+    bottom.set_xlabel(axis_label(key))
     if not numeric:
-        axes[-1].set_xticks(range(len(values)), [str(v) for v in values])
+        bottom.set_xticks(range(len(values)), [str(v) for v in values])
     fig.suptitle(f"{metric.title} across the sweep")
     return fig
 

@@ -40,7 +40,7 @@ ROWS = (
     ("status", "", lambda r: r.status),
     ("effective radius R_eff", "m", lambda r: number(r.effective_radius)),
     ("steady-state radius", "m", lambda r: number(r.steady_state_radius)),
-    ("road width", "m", lambda r: number(r.width)),
+    ("CG path width 2 R_eff", "m", lambda r: number(r.width)),
     ("final time", "s", lambda r: number(r.final_time)),
     PEAK_ROW,
     ("steady-state lat. accel.", "g", lambda r: number(r.steady_state_lateral_acceleration / G)),
@@ -176,7 +176,8 @@ def warnings(results: dict) -> list[str]:
 
 def disagreements(results: dict) -> list[str]:
     """One line per result whose start points reached different optima: what each found
-    and which was kept (printed, never hidden)."""
+    and which was kept (printed, never hidden); why that is expected is said once, on the
+    first line."""
     lines = []
     for name, r in results.items():
         s = r.starts
@@ -185,7 +186,9 @@ def disagreements(results: dict) -> list[str]:
         found = ", ".join(f"{run['start']} {run['final_time']:.4f} s"
                           for run in s["runs"] if run.get("success"))
         lines.append(f"{name}: the start points reached {s['distinct_optima']} distinct "
-                     f"optima ({found}); kept '{s['best']}'")
+                     f"optima ({found}); kept the fastest, '{s['best']}'"
+                     + ("" if lines else " (this is why several starts are solved: a "
+                        "minimum-time turn has local optima, docs/validation.md §4)"))
     return lines
 
 

@@ -46,7 +46,7 @@ STRATEGIES = ("best", "continuation")
 # --- solving one point (runs in a worker) -------------------------------------------------------
 
 def _trim(solution) -> Result:
-    return replace(result_of(solution), trajectory={}, mesh={})
+    return replace(result_of(solution), trajectory={}, mesh={}, fine={})
 
 
 def up_step(problem: Problem, model: str, intervals: int | None, warm: dict | None,

@@ -188,7 +188,7 @@ def _point_path(folder: Path, model: str, point: int) -> Path:
     return folder / f"{model}_point{point}.npz"
 
 
-NOT_SAVED = ("trajectory", "mesh", "warm", "road")
+NOT_SAVED = ("trajectory", "mesh", "warm", "road", "fine")
 """Result fields a point's state leaves out: the arrays (the warm start is saved as arrays of
 its own) and the free-speed road, which follows from the problem."""
 
