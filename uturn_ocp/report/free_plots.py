@@ -24,7 +24,7 @@ from matplotlib.figure import Figure
 
 from ..analysis.results import Result
 from ..models import G, WHEELS
-from .plots import model_colour as _colour, model_style, outside_legend, wheel_style
+from .styles import model_colour as _colour, model_style, outside_legend, wheel_style
 
 
 def _drawable(results: dict) -> dict:

@@ -21,7 +21,8 @@ from ..config.schema import unit_of
 from ..models import PAIR, registry
 from ..studies import SweepResult, radius_ratios, time_ratios
 from ..studies.run import time_pair
-from .plots import model_colour, model_label, model_style, save
+from .plots import save
+from .styles import model_colour, model_label, model_style
 
 
 @dataclass(frozen=True)
