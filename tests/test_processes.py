@@ -100,3 +100,21 @@ def test_sigkill_of_the_parent_ends_its_workers(tmp_path):
     proc.communicate(timeout=60)
     assert gone_within(proc.pid, 5.0) == []
     whole_rows(tmp_path / CSV_NAME)
+
+
+FORKED_POOL = """
+from uturn_ocp.solve import interrupts
+from uturn_ocp.studies.executors import side_by_side
+with interrupts.terminate_as_interrupt():   # as the command line runs
+    print(side_by_side(abs, [(-1,), (-2,)], jobs=2))
+"""
+
+
+def test_forked_workers_end_under_the_command_lines_sigterm_handler():
+    """A forked worker inherits the command line's SIGTERM handler; the pool ends its workers
+    with SIGTERM, so a worker must take SIGTERM's default action again, or the pool (and
+    `solve --jobs`) waits for ever."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-c", FORKED_POOL], capture_output=True, text=True,
+                          env=env, timeout=60)
+    assert proc.returncode == 0 and proc.stdout.strip() == "[1, 2]", proc.stderr

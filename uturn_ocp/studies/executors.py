@@ -218,7 +218,11 @@ WATCH_PERIOD = 1.0
 def worker_init(parent: int, ignored: tuple = (signal.SIGINT,)) -> None:
     """A worker's first act: leave the ``ignored`` signals to the parent (Ctrl-C stops the
     sweep there, which keeps what finished; a worker killed by it would record its point as
-    failed), and end when the parent ``parent`` ends, however it ends."""
+    failed), and end when the parent ``parent`` ends, however it ends. Every other signal the
+    parent handles in Python takes its default action again: a forked worker inherits the
+    command line's SIGTERM handler (``interrupts.terminate_as_interrupt``), which would turn
+    the pool's own SIGTERM into an ignored SIGINT and leave the pool waiting for ever."""
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     for signum in ignored:
         signal.signal(signum, signal.SIG_IGN)
     if not _die_with_parent():
