@@ -119,7 +119,8 @@ def place(problem: Problem, model: str, first: Solution, max_iter: int = PLACE_S
     times (the loop of :func:`refine` on the limit excess alone; the collocation defect is
     not a criterion). ``check(solution) -> (N,)``: a further excess per interval in the same
     units, e.g. the re-integration's (``analysis.verify.interval_excess``), so that the
-    true dynamics keep the limits too, not only the collocation polynomial."""
+    true dynamics keep the limits too, not only the collocation polynomial; it is asked once
+    the polynomial keeps them."""
     if not first.success:
         return first
     return _loop(problem, model, math.inf, max_iter, None, first, starts,
@@ -149,7 +150,7 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
         errors = error_estimate(tr, result.w, result.P) if math.isfinite(tol) else \
             np.zeros(tr.intervals)
         excess = limit_excess(tr, result.w, result.P)
-        if check is not None:
+        if check is not None and excess.max() <= LIMIT_TOL:  # the costlier check last
             excess = np.maximum(excess, check(result))
         history.append(RefineStep(N, float(errors.max()), float(excess.max()),
                                   result.final_time,
