@@ -47,18 +47,20 @@ IPOPT_STATUS = {
 }
 """IPOPT return status -> (success, message)."""
 
-LIGHT_MUMPS = {"mumps_permuting_scaling": 0, "mumps_scaling": 8, "mumps_pivot_order": 0,
+LIGHT_MUMPS = {"mumps_permuting_scaling": 0, "mumps_scaling": 8, "mumps_pivot_order": 2,
                "mumps_mem_percent": 50}
 """MUMPS without its MC64 permuting scaling, which costs more than the factorization of these
 KKT systems, keeping its cheap iterative row/column scaling (measured on 18 cold NVF solves:
 4.6 s against 6.4 s with MUMPS' defaults; with no scaling at all one of them took 30 times
-longer per iteration); the approximate minimum degree ordering (AMD, pivot order 0) instead
-of MUMPS' automatic choice, whose fill grows faster than N on these banded KKT systems; and
+longer per iteration); the approximate minimum fill ordering (AMF, pivot order 2) instead of
+MUMPS' automatic choice, whose fill grows faster than N on these banded KKT systems; and
 50 % workspace headroom instead of IPOPT's 1000 %, whose allocation is paid at every
-factorization (IPOPT raises it when MUMPS asks). Measured in CPU time with the same
-iterations and optima (scripts/benchmark_hairpin.py prints the ratios): the four-wheel
-U-turn at N = 160 1.46x faster, at N = 40 the same; the free-speed hairpin 1.6-1.9x faster
-at N = 80-160."""
+factorization (IPOPT raises it when MUMPS asks). Measured in CPU time per iteration, the same
+iterations and optima (docs/hairpin.md §5.1): the bicycle hairpin 18.0 against 22.0 ms at
+N = 40 and 50 against 70 ms at N = 80; the four-wheel hairpin 21.8 against 22.2 ms at N = 40;
+the four-wheel U-turn 2.13 against 3.26 s at N = 160 and 0.53 against 0.49 s at N = 40. AMD
+(order 0) was as fast at N = 80-160 and 15 % slower at N = 40."""
+
 
 OPTION_SETS = {
     "cold": dict(LIGHT_MUMPS),
