@@ -5,7 +5,7 @@ Every figure function takes ``{model name: Result}`` and returns a
 backend, or none, is fine); :func:`write_all` saves them all as PNG. Only what a
 :class:`~uturn_ocp.result.Result` holds is drawn, nothing is recomputed. A model without a
 trajectory (its solve failed before sampling) is left out; one that did not converge is drawn
-dashed and labelled with its status.
+dotted and labelled with its status (``styles.model_style``: the second model is dashed).
 
 Figures
 -------
