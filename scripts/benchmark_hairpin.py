@@ -128,16 +128,18 @@ def targets(paths: dict) -> None:
         r = uo.solve_models(problem, [model])[model]
         check = uo.verify(r, problem)
         wall = time.perf_counter() - start
-        levels = {N: _timed_solve(old, model, N)[2] for N in (80, 160, 320)}
+        fixed = uo.override(problem, {"transcription.place": False})
+        levels = {N: _timed_solve(fixed, model, N)[2] for N in (80, 160, 320)}
         d1, d2 = levels[80] - levels[160], levels[160] - levels[320]
         order = math.log2(d1 / d2) if d1 * d2 > 0 else math.nan
         limit = levels[320] - d2 / (2 ** order - 1) if order > 0 else levels[320]
         gap = (r.final_time - limit) / limit
         print(f"certified {model}: {wall:.1f} s wall (solve, placement over "
               f"{' -> '.join(str(st['intervals']) for st in r.refinement['steps'])}, verify "
-              f"{check.status}); T {r.final_time:.6f} s, converged limit {limit:.6f} s "
-              f"(N = 80/160/320, order {order:.2f}): {100 * gap:+.3f} % (target: passes, "
-              "within 0.1 %, <= 10 s)", flush=True)
+              f"{check.status}); T {r.final_time:.6f} s against the fixed-mesh levels "
+              f"{', '.join(f'{N}: {T:.6f}' for N, T in levels.items())} s, limit "
+              f"{limit:.6f} s ({'order ' + format(order, '.2f') if order > 0 else 'no order: the finest level'}"
+              f"): {100 * gap:+.3f} % (target: passes, within 0.1 %, <= 10 s)", flush=True)
     for model in ("four_wheel_free", "bicycle_free"):
         rows = {}
         for label, p in (("now", problem), ("old", old)):
