@@ -35,7 +35,7 @@ from .strategies import DEFAULT_STARTS, better, check_starts, solve_robust, solv
 BRANCH_JUMP = 0.01
 """A warm re-solve whose final time moves by more than this fraction from the previous mesh's
 is taken for a branch change and checked against the default starts [-]."""
-PLACE_STEPS = 10
+PLACE_STEPS = 16
 """Largest number of re-meshes of :func:`place` [-]."""
 PLACE_PIECES = 8
 """Most pieces :func:`place` cuts an interval into at once [-]."""
