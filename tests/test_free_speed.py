@@ -35,7 +35,8 @@ def acceleration_oracle(problem, steps: int = 4000) -> tuple[float, float]:
     """(time [s], final speed [m/s]) over the straight: RK4 in s of dV/ds = (F(V) - R(V))/(m V)
     and dt/ds = 1/V, where F(V) is the largest drive force that the power, the per-wheel force
     limit and every driven tyre's grip lambda D(F_z) allow, with the loads at the acceleration
-    that force gives (longitudinal transfer m a h / L, downforce), found by bisection."""
+    that force gives (longitudinal transfer (m a h + F_D h_cp) / L, downforce), found by
+    bisection."""
     v, grip = problem.vehicle, problem.tyre.grip
     m, wf, h, L, aero, pt = v.mass, v.weight_front, v.cg_height, v.wheelbase, v.aero, v.powertrain
     front = 0.0 if pt.driven == "rear" else wf
@@ -52,8 +53,12 @@ def acceleration_oracle(problem, steps: int = 4000) -> tuple[float, float]:
         return 0.5 * aero.air_density * aero.drag_area * V * V \
             + v.rolling_resistance * (m * G + lift(V))
 
+    def drag(V):
+        return 0.5 * aero.air_density * aero.drag_area * V * V
+
     def fits(F, V):
-        dx = m * (F - resist(V)) / m * h / (2 * L)
+        # pitch moments about the CG: m a h from the ground forces, F_D h_cp from the drag
+        dx = ((F - resist(V)) * h + drag(V) * v.aero_cp_height) / (2 * L)
         f = wf * m * G / 2 - dx + aero.balance_front * lift(V) / 2
         r = (1 - wf) * m * G / 2 + dx + (1 - aero.balance_front) * lift(V) / 2
         return np.all(shares * F <= grip.longitudinal_ratio * D(np.array([f, f, r, r])))

@@ -99,11 +99,20 @@ def _interval_integrator(model: VehicleModel, grid: tuple) -> ca.Function:
                          {"abstol": ABSTOL, "reltol": RELTOL, "max_num_steps": MAX_STEPS})
 
 
+GRID_TOL = 1e-9
+"""Output fractions of an interval closer than this are one point [-]: the collocation points'
+fractions, computed on a non-uniform mesh as (t - t_k) / h_k, differ from interval to interval
+by round-off (up to 1e-13 where h_k is small against t), and each distinct value would be an
+output point of every interval."""
+
+
 def _grid(substeps: int, extra=()) -> tuple:
-    """Sorted normalised output times in (0, 1]: a uniform fine grid and ``extra`` points."""
+    """Sorted normalised output times in (0, 1]: a uniform fine grid and ``extra`` points, those
+    within ``GRID_TOL`` of each other merged."""
     s = np.r_[np.linspace(0.0, 1.0, substeps + 1)[1:], np.asarray(extra, float)]
-    s = np.unique(np.round(s[(s > 0) & (s <= 1)], 12))
-    return tuple(float(v) for v in s)
+    s = np.sort(s[(s > 0) & (s <= 1)])
+    keep = np.r_[True, np.diff(s) > GRID_TOL] if s.size else np.zeros(0, bool)
+    return tuple(float(v) for v in np.round(s[keep], 12))
 
 
 def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dict | None = None,
@@ -353,10 +362,10 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
     if not sim.success:
         return Verification(result.model, "failed", f"re-integration failed: {sim.message}"
                             + _fold_hint(model), grid_points=sim.t.size, **tols)
-    # every node is a grid point of its interval: find it by time
-    idx = np.searchsorted(sim.t, t_nodes - 1e-12 * max(1.0, t_mesh[-1]))
-    idx = np.minimum(idx, sim.t.size - 1)
-    assert np.allclose(sim.t[idx], t_nodes, rtol=0, atol=1e-9 * max(1.0, t_mesh[-1]))
+    # every node is a grid point of its interval (to GRID_TOL): find the nearest by time
+    idx = np.clip(np.searchsorted(sim.t, t_nodes), 1, sim.t.size - 1)
+    idx = np.where(np.abs(sim.t[idx - 1] - t_nodes) <= np.abs(sim.t[idx] - t_nodes), idx - 1, idx)
+    assert np.allclose(sim.t[idx], t_nodes, rtol=0, atol=2 * GRID_TOL * max(1.0, t_mesh[-1]))
     time_gap = math.nan
     if variable == "s":  # road coordinates: positions on the road, heading relative to it
         road = geometry(problem)

@@ -39,6 +39,10 @@ PLACE_STEPS = 16
 """Largest number of re-meshes of :func:`place` [-]."""
 PLACE_PIECES = 8
 """Most pieces :func:`place` cuts an interval into at once [-]."""
+PLACE_GROWTH = 4
+"""Largest placed mesh, in multiples of the first one's intervals [-]: where the limits are
+exceeded by a drift of the whole re-integrated trajectory, not inside single intervals,
+splitting would double N at every re-mesh (measured: the bicycle hairpin from N = 30)."""
 
 
 def split(fractions: np.ndarray, errors: np.ndarray, tol: float, degree: int,
@@ -161,6 +165,10 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
             break
         fractions = split(tr.fractions(result.P), errors, min(tol, 1.0), tr.method.degree,
                           max_pieces=max_pieces, excess=excess)
+        if kind == "placement" and fractions.size > PLACE_GROWTH * history[0].intervals:
+            stopped = (f"{fractions.size} intervals: more than {PLACE_GROWTH} times the first "
+                       "mesh's (the excess is not local; refine or a finer -N)")
+            break
         try:  # a mesh beyond the resource bounds ends the refinement, with the last one kept
             nlp.check_resources(Structure.of(problem, model, fractions.size),
                                 problem.solver.max_wall_time)
