@@ -26,7 +26,7 @@ def main(key: str, start: float, stop: float, count: int, doc: str, argv=None) -
     parser.add_argument("--resume", action="store_true", help="continue an interrupted sweep")
     parser.add_argument("--starts", type=int, default=strategies.DEFAULT_STARTS,
                         help="start points of the cold solve at every design (default "
-                        f"{strategies.DEFAULT_STARTS}: the circle and the exit start)")
+                        f"{strategies.DEFAULT_STARTS}: the circle, the exit start and the free exit)")
     args = parser.parse_args(argv)
     axis = uo.Axis.linspace(key, start, stop, args.count)
     result = uo.run_sweep(uo.load_problem(), [axis], out=args.out, workers=args.workers,
