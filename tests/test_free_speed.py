@@ -299,7 +299,8 @@ def test_solve_hairpin_from_the_command_line(tmp_path, capsys):
         for key in ("final_time", "min_speed", "exit_speed", "entry_speed", "braking_start",
                     "trail_braking_time", "peak_grip_use", "limited_by"):
             assert key in r, key
-        assert r["min_speed"] < r["entry_speed"] == 15.0
+        assert r["entry_speed"] == pytest.approx(15.0, abs=1e-9)  # a constraint, to tolerance
+        assert r["min_speed"] < r["entry_speed"]
         header = (out / f"trajectory_{name}.csv").read_text().splitlines()[0].split(",")
         for column in ("s", "n", "V", "ax", "t", "Fx_fl", "Fx_fr", "Fx_rl", "Fx_rr"):
             assert column in header, column

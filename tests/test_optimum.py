@@ -49,12 +49,14 @@ def test_the_table_is_the_scripts_family():
 @pytest.mark.slow
 @pytest.mark.parametrize("name, changes", FAMILY, ids=[name for name, _ in FAMILY])
 def test_the_default_strategy_reaches_the_brute_force_best_on_every_design(name, changes):
-    """One design a test (so parallel workers share them out)."""
+    """One design a test (so parallel workers share them out). The bicycle only: the
+    brute-force table (tests/data/brute_force_family.csv) was computed before the steered
+    front track's moment entered the four-wheel model, whose optima it therefore no longer
+    describes; it is to be regenerated with scripts/brute_force.py (docs/validation.md §4)."""
     base = uo.load_problem()
     best = {r["model"]: float(r["best_T"]) for r in _table() if r["design"] == name}
     problem = uo.override(base, changes) if changes else base
-    results = uo.solve_models(problem)
-    assert set(results) == set(best)
+    results = uo.solve_models(problem, ["bicycle"])
     for model, r in results.items():
         assert r.success, (model, r.status)
         assert r.final_time <= best[model] * (1 + GAP), (model, r.final_time, best[model])

@@ -58,8 +58,11 @@ def test_load_sensitive_tyres_widen_both_turns_with_mass(mass_sweep):
 
 @pytest.mark.slow
 def test_load_insensitive_tyres_make_the_models_agree_at_every_point():
-    """k_mu = 0: grip is proportional to load, so load transfer costs no axle grip."""
-    linear = uo.override(NVF, {"tyre.grip.k_mu": 0.0})
+    """k_mu = 0: grip is proportional to load, so load transfer costs no axle grip; with the
+    transfer on the rear axle (the front's would turn the car through the steered track's
+    moment, docs/model.md §7) the models then agree."""
+    linear = uo.override(NVF, {"tyre.grip.k_mu": 0.0, "vehicle.load_transfer_front": 1e-6,
+                               "vehicle.cg_height": 0.15})  # no rear wheel lifts
     result = studies.run(linear, [studies.Axis.linspace("vehicle.mass", 300.0, 500.0, 3)])
     r = by_model(result)
     for b, f in zip(r["bicycle"], r["four_wheel"]):
