@@ -27,4 +27,4 @@ __all__ = ["load_problem", "override", "bundled_problems", "default_path", "Prob
            "ProblemError", "ArgumentError", "Result", "radius_ratio", "report", "MODELS",
            "solve", "solve_robust", "solve_models", "verify", "verify_all", "Axis",
            "SweepResult", "run_sweep"]
-__version__ = "0.2.0"
+from .version import __version__  # noqa: E402

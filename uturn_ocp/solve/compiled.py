@@ -36,6 +36,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from ..version import __version__
+
 ENV = "UTURN_OCP_COMPILED"
 """Environment variable that enables the cache (1, yes, true or on)."""
 COMPILER = "gcc"
@@ -92,7 +94,6 @@ def cache_dir() -> Path:
 
 def library_path(structure, transcription) -> Path:
     """Where the compiled solver of this NLP lives (whether or not it exists yet)."""
-    from .. import __version__  # lazily: the package is initialised by the time this runs
 
     key = repr((structure, __version__, ca.__version__, "ipopt", COMPILER, CFLAGS,
                 transcription.fingerprint(), DERIVATIVES))
