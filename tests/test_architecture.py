@@ -22,7 +22,7 @@ from uturn_ocp.solve import nlp
 from uturn_ocp.transcription import DirectCollocation
 
 PACKAGE = Path(uo.__file__).resolve().parent
-LAYERS = ["config", "output", "models", "ocp", "transcription", "solve", "analysis", "studies",
+LAYERS = ["version", "config", "output", "models", "ocp", "transcription", "solve", "analysis", "studies",
           "report", "workflows", "cli", "__main__"]
 """Bottom to top: a module may import from its own layer and those below, never above."""
 
@@ -239,3 +239,39 @@ def test_ci_runs_the_readme_test_command_verbatim():
     commands = re.findall(r"```sh\n(.*?)\n```", quick, re.S)
     assert len(commands) == 2 and "pytest" in commands[1], commands
     assert commands[1] in (ROOT / ".ci" / "run").read_text().splitlines()
+
+
+def test_no_module_imports_the_package_root():
+    """The root (uturn_ocp/__init__) imports every layer, so a module inside the package that
+    imports a name of it (``from .. import __version__``, ``import uturn_ocp``), lazily too,
+    closes an import circle through it; importing a submodule (``from . import config``) does
+    not."""
+    import ast
+    root = Path(__file__).resolve().parents[1] / "uturn_ocp"
+    offences = []
+    for path in root.rglob("*.py"):
+        if path == root / "__init__.py":
+            continue
+        package = path.parent  # the package a relative import starts from
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                offences += [f"{path.relative_to(root)}:{node.lineno}" for a in node.names
+                             if a.name == "uturn_ocp"]
+                continue
+            if not isinstance(node, ast.ImportFrom):
+                continue
+            if node.level:
+                base = package
+                for _ in range(node.level - 1):
+                    base = base.parent
+                base = base.joinpath(*node.module.split(".")) if node.module else base
+            elif node.module and node.module.split(".")[0] == "uturn_ocp":
+                base = root.parent.joinpath(*node.module.split("."))
+            else:
+                continue
+            if base != root:
+                continue
+            for alias in node.names:  # a submodule of the root is fine, a root name is not
+                if not ((root / f"{alias.name}.py").exists() or (root / alias.name).is_dir()):
+                    offences.append(f"{path.relative_to(root)}:{node.lineno} {alias.name}")
+    assert not offences, offences
