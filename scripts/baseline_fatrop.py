@@ -65,6 +65,7 @@ def stagewise(tr, problem) -> Stagewise:
     nx, nu, nz = m.x.size, m.u.size, m.z.size
     P, w0 = nlp.default_start(problem, tr)
     Psym, q = tr.P.symbols("P")
+    data = tr.interval_data(Psym)  # per interval: its mesh fraction (and road data)
     s_x = ca.vertcat(*[q[n] for n in ocp.scaled_by(m.x)])
     nk = tr.interval.size1_out(0)
     lo_k, hi_k = tr.lbg[:nk], tr.ubg[:nk]
@@ -100,8 +101,7 @@ def stagewise(tr, problem) -> Stagewise:
     effort = 0
     for k in range(N):
         Xc, U, Z = stage[k]
-        g_k, e_k = tr.interval(X[k], X[k + 1], Xc, U, Z, T[k], ca.SX(0, 1),
-                               q["mesh_fractions"][k], Psym)
+        g_k, e_k = tr.interval(X[k], X[k + 1], Xc, U, Z, T[k], ca.SX(0, 1), data[:, k], Psym)
         effort += e_k
         rows(g_k[nk - nx:], lo_k[nk - nx:], hi_k[nk - nx:])  # dynamics: continuity
         rows(T[k + 1] - T[k], 0, 0)                              # and the repeated horizon

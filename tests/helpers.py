@@ -55,3 +55,9 @@ BUNDLED: dict[str, Path] = {p.stem: p for p in bundled_problems()}
 def bundled(name: str) -> Path:
     """The bundled problem file ``name`` (its stem, e.g. ``nvf_dugoff_table``)."""
     return BUNDLED[name]
+
+
+def road(problem):
+    """The road of ``problem``'s manoeuvre (each free-speed manoeuvre builds its own)."""
+    from uturn_ocp.ocp import manoeuvre
+    return manoeuvre(problem).road(problem)

@@ -15,9 +15,10 @@ import uturn_ocp as uo
 from uturn_ocp.analysis.convergence import Level, Study
 from uturn_ocp.analysis.results import Result
 from uturn_ocp.models import WHEELS
-from uturn_ocp.models.road import geometry
 from uturn_ocp.report import free_plots, plots, sweep_plots
 from uturn_ocp.studies import SweepResult
+
+from helpers import road as road_of
 
 from pathlib import Path
 
@@ -46,7 +47,7 @@ def uturn(model, radius=7.0, n=41):
 
 
 def free(model, problem, n=30):
-    road = geometry(uo.load_problem(ROOT / "problems" / problem))
+    road = road_of(uo.load_problem(ROOT / "problems" / problem))
     s = np.linspace(0.0, road.length, n)
     traj = {"s": s, "n": 0.3 * np.sin(s / road.length * np.pi), "V": 10 + s / road.length,
             "t": s / 10, "F_drive": np.full(n, 100.0), "F_brake": np.zeros(n),

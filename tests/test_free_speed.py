@@ -14,10 +14,9 @@ from uturn_ocp import cli
 from uturn_ocp.models import G, TyreModel, registry
 from uturn_ocp.models.blocks import free_speed_loads
 from uturn_ocp.models.free_steady import steady_circle
-from uturn_ocp.models.road import geometry
 from uturn_ocp.ocp import manoeuvre
 
-from helpers import bundled
+from helpers import bundled, road as road_of
 
 HAIRPIN, SKIDPAD, ACCEL = (bundled(n) for n in ("nvf_hairpin", "nvf_skidpad",
                                                   "nvf_acceleration"))
@@ -125,7 +124,7 @@ def test_the_uturn_refuses_a_free_speed_model_and_the_hairpin_a_constant_speed_o
 
 def test_the_road_is_straight_arc_straight():
     problem = uo.load_problem(HAIRPIN)
-    road = geometry(problem)
+    road = road_of(problem)
     Rc = problem.road.inner_radius + problem.road.width / 2
     assert road.length == pytest.approx(40 + math.pi * Rc)
     assert road.n_max == pytest.approx(3.5 / 2 - 0.6 - 0.1)
@@ -138,7 +137,7 @@ def test_the_road_is_straight_arc_straight():
 
 def test_the_mesh_has_nodes_on_the_arc_ends():
     problem = uo.load_problem(HAIRPIN)
-    road = geometry(problem)
+    road = road_of(problem)
     nodes = road.length * np.r_[0, np.cumsum(manoeuvre(problem).fractions(problem, 40))]
     for s in (road.arc_start, road.arc_end):
         assert np.min(np.abs(nodes - s)) < 1e-9
@@ -236,7 +235,7 @@ def test_acceleration_time_is_the_limited_speed_ode(changes):
                          ids=["nvf", "aero", "combined_mf"])
 def test_skidpad_lap_is_the_steady_circle(changes):
     problem = uo.load_problem(SKIDPAD, changes)
-    road = geometry(problem)
+    road = road_of(problem)
     R = road.centre_radius - road.n_max
     for name in FREE:
         model = registry.build(name, TyreModel.of(problem.tyre))
@@ -251,7 +250,7 @@ def test_skidpad_lap_is_the_steady_circle(changes):
 @pytest.mark.slow
 def test_downforce_makes_the_skidpad_faster_and_lateral_transfer_slower():
     plain, aero = uo.load_problem(SKIDPAD), uo.load_problem(SKIDPAD, AERO)
-    road = geometry(plain)
+    road = road_of(plain)
     R = road.centre_radius - road.n_max
     V = {}
     for name in FREE:

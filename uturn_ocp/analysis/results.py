@@ -6,9 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config.schema import FREE_SPEED, GripTable
+from ..config.schema import GripTable
 from ..models import PAIR, WHEELS, limit_reached
-from ..models.road import geometry
 from ..solve.nlp import Solution
 
 METRICS = ("success", "status", "message", "final_time", "effective_radius", "width",
@@ -144,8 +143,8 @@ def result_of(solution: Solution) -> Result:
                   iterations=s.iterations, heading_change=heading,
                   trajectory=traj, mesh=s.transcription.control_mesh(s.w, s.P), warm=s.warm,
                   grip_table=grip_table_range(problem, traj), units=units(s.transcription),
-                  extra=size, road=geometry(problem) if problem.manoeuvre.type in FREE_SPEED
-                  else None, fine=fine_sample(s), vehicle=vehicle_of(problem), **known)
+                  extra=size, road=road_of(s), fine=fine_sample(s), vehicle=vehicle_of(problem),
+                  **known)
 
 
 FINE_PER_INTERVAL = 8
@@ -165,10 +164,18 @@ def fine_sample(solution: Solution, per_interval: int = FINE_PER_INTERVAL) -> di
     t = np.r_[(poly.t_mesh[:-1, None] + h[:, None] * local[None, :]).ravel(), poly.T]
     X, Z, U = poly.state(t), poly.algebraic(t), poly.control(t)
     model = tr.model
-    out = model.evaluate(X, U, Z, tr.model_parameters(solution.P))
     interval = np.r_[np.repeat(np.arange(poly.intervals), per_interval), poly.intervals - 1]
+    tau = np.r_[np.tile(local, poly.intervals), 1.0]
+    out = model.evaluate(X, U, Z, tr.point_parameters(solution.P, interval, tau))
     return {tr.ocp.horizon.variable: t, "interval": interval, **model.x.columns(X),
             **model.z.columns(Z), **model.y.columns(out["y"])}
+
+
+def road_of(solution: Solution):
+    """The road the manoeuvre ran on (``manoeuvre.road(problem)``; None for a manoeuvre
+    without one, the U-turn)."""
+    manoeuvre = solution.transcription.ocp.manoeuvre
+    return manoeuvre.road(solution.problem) if hasattr(manoeuvre, "road") else None
 
 
 def vehicle_of(problem) -> dict:

@@ -29,8 +29,9 @@ from ..config.errors import ArgumentError
 from ..config.schema import Problem
 from ..models import G, WHEELS
 from ..models.base import WHEEL_LOAD, VehicleModel
-from ..models.road import geometry
 from ..solve import nlp
+from ..transcription import road_data
+from ..transcription.collocation import lagrange
 from ..transcription.error import LIMIT_TOL
 from .results import Result
 
@@ -84,17 +85,28 @@ class Simulation:
 
 
 @lru_cache(maxsize=64)
-def _interval_integrator(model: VehicleModel, grid: tuple) -> ca.Function:
+def _interval_integrator(model: VehicleModel, grid: tuple, road_tau: tuple = ()) -> ca.Function:
     """IDAS over one interval in normalised time s in [0, 1], output at ``grid`` (s values).
 
-    Parameters are [u, h, p]: the controls held on the interval, the interval length [s] and
-    the model parameters, so one integrator serves any (non-uniform) mesh.
+    Parameters are [u, h, p, r]: the controls held on the interval, the interval length [s],
+    the model parameters and, for a model that reads road data (``Entry.road``), their values
+    at the local times ``road_tau`` of the interval, which the DAE interpolates (the
+    polynomial through them, as the transcription does): one integrator serves any
+    (non-uniform) mesh and any road.
     """
-    x, z = ca.SX.sym("x", model.x.size), ca.SX.sym("z", model.z.size)
-    nu = model.u.size
-    q = ca.SX.sym("q", nu + 1 + model.p.size)
-    out = model.f(x=x, u=q[:nu], z=z, p=q[nu + 1:])
-    dae = {"x": x, "z": z, "p": q, "ode": q[nu] * out["xdot"], "alg": out["alg"]}
+    x, z, t = ca.SX.sym("x", model.x.size), ca.SX.sym("z", model.z.size), ca.SX.sym("t")
+    nu, road = model.u.size, [e for e in model.p if e.road is not None]
+    q = ca.SX.sym("q", nu + 1 + model.p.size + len(road) * len(road_tau))
+    p = q[nu + 1:nu + 1 + model.p.size]
+    if road:
+        weights, r = road_data.basis(np.asarray(road_tau), t), q[nu + 1 + model.p.size:]
+        n_tau = len(road_tau)
+        value = {e.name: sum(weights[j] * r[i * n_tau + j] for j in range(n_tau))
+                 for i, e in enumerate(road)}
+        p = ca.vertcat(*[value[e.name] if e.road is not None else p[model.p.slice(e.name)]
+                         for e in model.p])
+    out = model.f(x=x, u=q[:nu], z=z, p=p)
+    dae = {"x": x, "z": z, "t": t, "p": q, "ode": q[nu] * out["xdot"], "alg": out["alg"]}
     return ca.integrator("reintegrate", "idas", dae, 0.0, list(grid),
                          {"abstol": ABSTOL, "reltol": RELTOL, "max_num_steps": MAX_STEPS})
 
@@ -116,7 +128,7 @@ def _grid(substeps: int, extra=()) -> tuple:
 
 
 def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dict | None = None,
-             substeps: int = SUBSTEPS, extra=()) -> Simulation:
+             substeps: int = SUBSTEPS, extra=(), road=None) -> Simulation:
     """Integrate the model DAE under controls held constant on each mesh interval.
 
     Parameters
@@ -136,6 +148,10 @@ def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dic
         Uniform output points per interval (the interval end included).
     extra : sequence of float
         Further output points, as fractions of an interval in (0, 1] (e.g. collocation points).
+    road : (tau (d,), values (N, n d)), optional
+        For a model that reads road data (``Entry.road``, n entries): their values at the
+        local times ``tau`` of every interval, entry after entry (the transcription's, as
+        :func:`road_values` gives them); interpolated in between.
 
     Returns
     -------
@@ -151,7 +167,9 @@ def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dic
         raise ArgumentError("t_mesh", t_mesh.shape, "must be increasing (N + 1,) with every "
                             f"control (N,), got controls {rates.shape}")
     grid = _grid(substeps, extra)
-    F = _interval_integrator(model, grid)
+    road_tau, road_at = (tuple(float(v) for v in road[0]), np.asarray(road[1], float)) \
+        if road is not None else ((), np.zeros((N, 0)))
+    F = _interval_integrator(model, grid, road_tau)
     s = np.asarray(grid)
     p = np.asarray(p, float)
     xk = model.x.pack(x0 or {}, default=0.0)
@@ -160,7 +178,7 @@ def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dic
     zk, success, message = np.zeros(model.z.size), True, "integrated"
     for k, (t0, t1) in enumerate(zip(t_mesh[:-1], t_mesh[1:])):
         try:
-            step = F(x0=xk, z0=zk, p=np.r_[rates[k], t1 - t0, p])
+            step = F(x0=xk, z0=zk, p=np.r_[rates[k], t1 - t0, p, road_at[k]])
         except RuntimeError as exc:  # IDAS gave up (e.g. the car spins): a status
             success = False
             message = f"IDAS failed on interval {k} (t = {t0:.4f} s): " \
@@ -174,13 +192,41 @@ def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dic
         K.extend(np.full(s.size, k))
         xk, zk = xs[:, -1], zs[:, -1]
     X, U, Z = np.array(X), np.array(U), np.array(Z)
+    local = np.r_[0.0, np.tile(s, (len(K) - 1) // max(s.size, 1))]
+    p_rows = _sample_parameters(model, p, road_tau, road_at, np.maximum(np.array(K), 0), local)
     if X.shape[0] > 1:  # z at t0 is not integrated: close the loop there (as IDAS does)
-        Z[0] = model.solve_algebraic(Z[1], X[0], U[0], p)
-    out = model.evaluate(X, U, Z, p)
+        Z[0] = model.solve_algebraic(Z[1], X[0], U[0], p_rows[0])
+    out = model.evaluate(X, U, Z, p_rows)
     columns = {**model.x.columns(X), **model.u.columns(U), **model.z.columns(Z),
                **model.y.columns(out["y"])}
     return Simulation(np.array(t), columns, out["h"], out["h_scale"], np.array(K), success,
                       message)
+
+
+def _sample_parameters(model: VehicleModel, p: np.ndarray, road_tau: tuple, road_at: np.ndarray,
+                       k: np.ndarray, local: np.ndarray) -> np.ndarray:
+    """(n, n_p): ``p`` at every sample, its road entries interpolated in interval ``k`` at
+    local time ``local`` from ``road_at`` (the integrator's own interpolation)."""
+    rows = np.tile(np.asarray(p, float), (k.size, 1))
+    road = [e for e in model.p if e.road is not None]
+    if road and road_tau:
+        weights = lagrange(np.asarray(road_tau), local)  # (n, d)
+        n_tau = len(road_tau)
+        for i, e in enumerate(road):
+            values = road_at[k][:, i * n_tau:(i + 1) * n_tau]
+            rows[:, model.p.index(e.name)] = np.einsum("nd,nd->n", weights, values)
+    return rows
+
+
+def road_values(tr, P: np.ndarray):
+    """(tau, values) of :func:`simulate`'s ``road`` for transcription ``tr`` at ``P`` (None
+    for a model that reads no road data)."""
+    found = [e for e in tr.model.p if e.road is not None]
+    if not found:
+        return None
+    v, d = tr.values(P), tr.method.degree
+    return tr.colloc.tau[1:], np.hstack([np.asarray(v[road_data.block(e)], float).reshape(-1, d)
+                                         for e in found])
 
 
 # --- the verification --------------------------------------------------------------------
@@ -368,7 +414,7 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
     assert np.allclose(sim.t[idx], t_nodes, rtol=0, atol=2 * GRID_TOL * max(1.0, t_mesh[-1]))
     time_gap = math.nan
     if variable == "s":  # road coordinates: positions on the road, heading relative to it
-        road = geometry(problem)
+        road = tr.ocp.manoeuvre.road(problem)
         x_sim, y_sim = road.xy(sim["s"][idx], sim["n"][idx])
         x_col, y_col = road.xy(traj["s"], traj["n"])
         position = np.hypot(x_sim - x_col, y_sim - y_col)
@@ -422,14 +468,14 @@ def _run(result: Result, problem: Problem, substeps: int):
     tr = nlp.transcription(problem, result.model, result.intervals)
     model = tr.model
     P = np.asarray(result.warm["P"], float)
-    p, values = tr.model_parameters(P), tr.values(P)
+    p, values = tr.point_parameters(P, [0], [0.0])[0], tr.values(P)
     variable = tr.ocp.horizon.variable  # t, or s on a road (time then a state)
     t_mesh = np.asarray(mesh[variable], float)
     t_nodes = np.asarray(traj[variable], float)
     k_nodes, s_nodes = _locate(t_nodes, t_mesh)
     x0 = {name: traj[name][0] for name in model.x.names}
     sim = simulate(model, p, t_mesh, {name: mesh[name] for name in model.u.names}, x0,
-                   substeps=substeps, extra=s_nodes[k_nodes >= 0])
+                   substeps=substeps, extra=s_nodes[k_nodes >= 0], road=road_values(tr, P))
     return tr, model, values, sim, t_mesh, t_nodes
 
 

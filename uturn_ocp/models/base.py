@@ -140,12 +140,15 @@ class VehicleModel:
 
     def evaluate(self, X, U, Z, p) -> dict:
         """Every output of ``f`` at n samples: ``X`` (n, nx), ``U`` (n, nu), ``Z`` (n, nz)
-        and the parameter vector ``p``; returns {output name: (n, size) array}."""
+        and the parameter vector ``p`` (n_p,), or one per sample (n, n_p) where the road data
+        differ from point to point; returns {output name: (n, size) array}."""
         X, U, Z = (np.atleast_2d(np.asarray(a, float)) for a in (X, U, Z))
         n = X.shape[0]
         if n not in self._maps:
             self._maps[n] = self.f.map(n)
-        out = self._maps[n](X.T, U.T, Z.T, np.tile(np.asarray(p, float)[:, None], (1, n)))
+        p = np.asarray(p, float)
+        P = np.tile(p[:, None], (1, n)) if p.ndim == 1 else p.T
+        out = self._maps[n](X.T, U.T, Z.T, P)
         return {name: np.asarray(v).T for name, v in zip(self.f.name_out(), out)}
 
 

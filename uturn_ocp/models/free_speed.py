@@ -25,7 +25,6 @@ from .base import (CHASSIS_PARAMS, SLIP, STEER_PARAMS, TYRES, WHEEL_LOAD, PathLi
 from .blocks import (G, WHEELS, downforce, drag, free_speed_loads, slip_angles,
                      tyre_force_sums, wheel_shares)
 from .layout import Entry, Layout
-from .road import curvature, geometry
 from .tyres import TyreModel, combined_weights, longitudinal_magic_formula
 
 STATES = Layout.of(
@@ -100,12 +99,8 @@ VEHICLE = CHASSIS_PARAMS + STEER_PARAMS + Layout.of(
           derive=lambda p: p.vehicle.brakes.max_force / p.vehicle.brakes.rise_time),
 )
 ROAD = Layout.of(
-    Entry("kappa", "1/m", "curvature of the road's arc", source="road",
-          derive=lambda p: geometry(p).kappa),
-    Entry("s_arc_start", "m", "distance of the arc's start", source="road",
-          derive=lambda p: geometry(p).arc_start),
-    Entry("s_arc_end", "m", "distance of the arc's end", source="road",
-          derive=lambda p: geometry(p).arc_end),
+    Entry("kappa", "1/m", "road curvature at the point (road data, per collocation point)",
+          road="curvature"),
 )
 PARAMS = VEHICLE + ROAD
 """The free-speed models' own parameters (the tyre's follow)."""
@@ -204,7 +199,7 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
                                     slip_ratios, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     FX, FY, Mz = body_forces(delta, beta, V, Fx, Fy, q)
-    kappa = curvature(xs["s"], q)
+    kappa = q["kappa"]
     course = xi + beta
     ds_dt = V * ca.cos(course) / (1 - n * kappa)
     a_t = ax * ca.cos(beta) + ay * ca.sin(beta)

@@ -7,7 +7,7 @@ vectors by name (acados' ``model.x``, do-mpc's ``model.x['beta']``). Variables (
 controls, algebraics) may name a ``limit``: the parameter that bounds their magnitude, which
 the transcription also uses as their scale. Parameters name their ``source``: the YAML key
 path the value comes from (``vehicle.mass``), and ``derive(problem)`` where the value is not
-read there as it is.
+read there as it is; road data (``road``) are given per point by the transcription.
 """
 from __future__ import annotations
 
@@ -34,10 +34,17 @@ class Entry:
     """Parameters: the YAML key path of the value (``vehicle.mass``)."""
     derive: Callable[[Any], Any] | None = None
     """Parameters: ``derive(problem) -> value`` when it is not the value at ``source``."""
+    road: str | None = None
+    """Parameters: the road quantity this entry is at each point (``curvature``). Not one
+    value per problem but one per collocation point, given to the NLP as data by the
+    transcription from the manoeuvre's road (``Road.data``); outside a transcription its value
+    is 0 (a straight road)."""
 
     def value(self, problem) -> Any:
         """The value of a parameter for ``problem`` (its ``derive``, else the value at
         ``source``)."""
+        if self.road is not None:
+            return 0.0
         if self.derive is not None:
             return self.derive(problem)
         node = problem

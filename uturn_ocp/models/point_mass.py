@@ -20,7 +20,6 @@ from .blocks import G, WHEELS, downforce, drag
 from .free_speed import ALGEBRAICS, PARAMS, POWER, SPEED, drive_force_max, spatial
 from .free_speed import STATES as FREE_STATES
 from .layout import Entry, Layout
-from .road import curvature
 from .tyres import TyreModel
 
 STATES = Layout(tuple(e for e in FREE_STATES if e.name in ("s", "n", "xi", "V", "t")))
@@ -62,7 +61,7 @@ def build(tyre: TyreModel) -> VehicleModel:
     load = m * G + downforce(V, q)
     grip = 4 * tyre.grip(load / 4, q)
     resist = drag(V, q) + q["c_rr"] * load
-    kappa = curvature(xs["s"], q)
+    kappa = q["kappa"]
     ds_dt = V * ca.cos(xi) / (1 - n * kappa)
     per_time = {"n": V * ca.sin(xi), "xi": us["F_lat"] / (m * V) - kappa * ds_dt,
                 "V": zs["ax"]}

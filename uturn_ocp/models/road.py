@@ -1,23 +1,24 @@
-"""The road of the free-speed manoeuvres: an entry straight, an arc turning left, an exit
-straight; the car is described in curvilinear coordinates along its centre line (distance
+"""The road of the free-speed manoeuvres as data: its curvature as a function of the distance
+s along its centre line; the car is described in curvilinear coordinates along it (distance
 s, lateral offset n to the left, heading xi relative to the road).
 
-One shape serves the three manoeuvres: the ``hairpin`` (both straights, a 180 deg arc), the
-``skidpad`` (a full circle, no straights) and ``acceleration`` (one straight, no arc). The
-curvature kappa(s) is piecewise constant; the transcription puts mesh nodes on the arc's
-ends (``ocp.road_mesh``) so each collocation interval sees one constant value.
+The road reaches the NLP as data, not as model parameters: a model declares the road
+quantities it reads (``Entry.road``, here ``curvature``), and the transcription gives it
+their values at every collocation point (:meth:`RoadGeometry.data`), so any road runs
+through the same model and NLP. One shape serves the three bundled manoeuvres, each of which
+builds its own road: the ``hairpin`` (an entry straight, a 180 deg arc turning left, an exit
+straight), the ``skidpad`` (a full circle, no straights) and ``acceleration`` (one straight,
+no arc). The curvature is piecewise constant; their meshes put nodes on the arc's ends
+(:attr:`RoadGeometry.breaks`) so each collocation interval sees one constant value.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-import casadi as ca
 import numpy as np
 
-EDGE = 1e-4
-"""kappa(s) switches at s_arc_start + EDGE and s_arc_end + EDGE [m]: the collocation point
-on a node (Radau's last point) belongs to the interval that ends there."""
+QUANTITIES = ("curvature",)
+"""The road quantities a model may read per point (``Entry.road``)."""
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,31 @@ class RoadGeometry:
     def length(self) -> float:
         return self.entry + self.arc_length + self.exit
 
+    @property
+    def breaks(self) -> tuple[float, ...]:
+        """Distances where the curvature jumps, inside the road [m] (the arc's ends)."""
+        if self.arc_angle <= 0:
+            return ()
+        return tuple(b for b in (self.arc_start, self.arc_end) if 0 < b < self.length)
+
+    def curvature(self, s) -> np.ndarray:
+        """kappa(s) [1/m], positive turning left. A point on a break takes the value before
+        it: the pieces are (s_i, s_i+1], as a collocation point on a node (Radau's last)
+        belongs to the interval that ends there."""
+        s = np.asarray(s, float)
+        if self.arc_angle <= 0:
+            return 0 * s
+        on_arc = (s > self.arc_start) & (s <= self.arc_end)
+        if self.entry <= 0:
+            on_arc |= s <= self.arc_start
+        return np.where(on_arc, self.kappa, 0.0)
+
+    def data(self, quantity: str, s) -> np.ndarray:
+        """The road ``quantity`` (one of QUANTITIES) at the distances ``s`` [m]."""
+        if quantity == "curvature":
+            return self.curvature(s)
+        raise KeyError(f"road quantity {quantity!r} is not one of {QUANTITIES}")
+
     def xy(self, s, n) -> tuple[np.ndarray, np.ndarray]:
         """Global position (x along the entry straight, y to its left) [m] of the point at
         distance s along the centre line and n to its left."""
@@ -74,24 +100,3 @@ class RoadGeometry:
         if self.arc_angle <= 0:
             return 0 * s
         return np.clip(s - self.arc_start, 0.0, self.arc_length) / self.centre_radius
-
-
-def geometry(problem) -> RoadGeometry:
-    """The road of ``problem``'s free-speed manoeuvre."""
-    road, kind, v = problem.road, problem.manoeuvre.type, problem.vehicle
-    n_max = road.width / 2 - max(v.track_front, v.track_rear) / 2 - road.margin
-    if kind == "hairpin":
-        return RoadGeometry(road.entry_length, math.pi, road.centre_radius, road.exit_length,
-                            n_max, road.width)
-    if kind == "skidpad":
-        return RoadGeometry(0.0, 2 * math.pi, road.centre_radius, 0.0, n_max, road.width)
-    if kind == "acceleration":
-        return RoadGeometry(problem.manoeuvre.length, 0.0, road.centre_radius, 0.0, n_max,
-                            road.width)
-    raise ValueError(f"manoeuvre {kind!r} has no road")
-
-
-def curvature(s, q):
-    """kappa(s) [1/m] of the parameters ``kappa``, ``s_arc_start``, ``s_arc_end`` (CasADi)."""
-    on_arc = ca.logic_and(s > q["s_arc_start"] + EDGE, s < q["s_arc_end"] + EDGE)
-    return ca.if_else(on_arc, q["kappa"], 0.0)

@@ -16,6 +16,7 @@ import numpy as np
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.layout import Entry, Layout
+from ..models.road import RoadGeometry
 from .base import Ocp
 from .free_speed import FINAL_TIME, FreeSpeed, initial_values
 
@@ -29,6 +30,12 @@ class Acceleration(FreeSpeed):
     @classmethod
     def of(cls, problem: Problem) -> "Acceleration":
         return cls()
+
+    def road(self, problem: Problem) -> RoadGeometry:
+        """One straight of ``manoeuvre.length``."""
+        r = problem.road
+        return RoadGeometry(problem.manoeuvre.length, 0.0, r.centre_radius, 0.0,
+                            self.n_max(problem), r.width)
 
     def ocp(self, model: VehicleModel) -> Ocp:
         params = self.road_parameters() + Layout.of(

@@ -22,7 +22,7 @@ from ..models.base import VehicleModel
 from ..models.blocks import G, WHEELS, downforce, drag, static_loads, wheel_shares
 from ..models.free_steady import SteadyCircle, steady_circle
 from ..models.layout import Entry, Layout
-from ..models.road import RoadGeometry, curvature, geometry
+from ..models.road import RoadGeometry
 from ..models.steady_state import SteadyState
 from ..models.free_speed import drive_front_share
 from ..models.tyres import TyreModel, slip_ratio_of
@@ -104,13 +104,23 @@ class FreeSpeed:
     def signs(model: VehicleModel) -> dict:
         return {k: (0.0, np.inf) for k in ("F_drive", "F_brake") if k in model.x}
 
+    def road(self, problem: Problem) -> RoadGeometry:
+        """The manoeuvre's road for ``problem`` (each manoeuvre builds its own)."""
+        raise NotImplementedError
+
     @staticmethod
-    def road_parameters() -> Layout:
+    def n_max(problem: Problem) -> float:
+        """Largest |n| of the CG with the car's footprint (half the larger track plus the
+        margin) on the road [m]."""
+        road, v = problem.road, problem.vehicle
+        return road.width / 2 - max(v.track_front, v.track_rear) / 2 - road.margin
+
+    def road_parameters(self) -> Layout:
         return Layout.of(
             Entry("road_length", "m", "road length, entry line to exit line", source="road",
-                  derive=lambda p: geometry(p).length),
+                  derive=lambda p: self.road(p).length),
             Entry("n_max", "m", "largest |n| with the footprint on the road", source="road.width",
-                  derive=lambda p: geometry(p).n_max),
+                  derive=lambda p: self.road(p).n_max),
             Entry("wheel_n_max", "m", "largest |n| of a tyre centre: w/2 - margin",
                   source="road.width",
                   derive=lambda p: p.road.width / 2 - p.road.margin))
@@ -127,7 +137,7 @@ class FreeSpeed:
         if self.footprint != "wheels" or "xi" not in x or "beta" not in x:
             return [(x["n"] / q["n_max"], -1.0, 1.0)]
         a, b = (1 - q["wf"]) * q["L"], q["wf"] * q["L"]
-        kappa = curvature(x["s"], q)
+        kappa = q["kappa"]
         out = []
         for x_i, half in ((a, q["tf"] / 2), (-b, q["tr"] / 2)):
             for y_i in (half, -half):
@@ -150,7 +160,7 @@ class FreeSpeed:
         ARC_DENSITY times denser than the straights, uniform on each piece
         (``transcription.grading`` is the U-turn's: grading the straights towards the arc
         measured worse, docs/validation.md §5)."""
-        road = geometry(problem)
+        road = self.road(problem)
         pieces = [(road.entry, 1.0), (road.arc_length, ARC_DENSITY), (road.exit, 1.0)]
         pieces = [(length, w) for length, w in pieces if length > 0]
         weight = np.array([length * w for length, w in pieces])
@@ -165,7 +175,7 @@ class FreeSpeed:
     def reference(self, problem: Problem, model: VehicleModel):
         """(SteadyState, FreeGuess): the steady circle on the arc's centre line (nan for a
         straight or the point mass) and the start's speed profile."""
-        road = geometry(problem)
+        road = self.road(problem)
         radius = self.circle_radius(road)
         R_kin = problem.vehicle.wheelbase / math.tan(problem.vehicle.max_steer)
         if road.arc_angle > 0 and radius < STEER_MARGIN * R_kin:  # too tight for the lock

@@ -10,12 +10,15 @@ line. docs/hairpin.md states the problem.
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import ClassVar
 
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.layout import Entry, Layout
+from ..models.road import RoadGeometry
 from .base import Ocp
 from .free_speed import FINAL_TIME, FreeSpeed, initial_values
 
@@ -35,6 +38,12 @@ class Hairpin(FreeSpeed):
     @classmethod
     def of(cls, problem: Problem) -> "Hairpin":
         return cls(problem.manoeuvre.entry, problem.road.footprint)
+
+    def road(self, problem: Problem) -> RoadGeometry:
+        """The entry straight, the 180 deg arc turning left and the exit straight."""
+        r = problem.road
+        return RoadGeometry(r.entry_length, math.pi, r.centre_radius, r.exit_length,
+                            self.n_max(problem), r.width)
 
     def ocp(self, model: VehicleModel) -> Ocp:
         params = self.road_parameters() + Layout.of(

@@ -8,6 +8,8 @@ its time is 2 pi R / V_ss(R) of ``models.free_steady`` (the oracle, tests/test_f
 """
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -32,6 +34,12 @@ class Skidpad(FreeSpeed):
     @classmethod
     def of(cls, problem: Problem) -> "Skidpad":
         return cls()
+
+    def road(self, problem: Problem) -> RoadGeometry:
+        """One full circle of centre radius ``road.centre_radius``, no straights."""
+        r = problem.road
+        return RoadGeometry(0.0, 2 * math.pi, r.centre_radius, 0.0, self.n_max(problem),
+                            r.width)
 
     def ocp(self, model: VehicleModel) -> Ocp:
         periodic = [k for k in PERIODIC if k in model.x]

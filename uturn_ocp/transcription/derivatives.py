@@ -39,11 +39,13 @@ def interval_columns(tr: Transcription) -> np.ndarray:
 
 def _interval_derivatives(tr: Transcription, n_v: int):
     """The interval's rows g_k; g_k and its Jacobian's nonzeros; the nonzeros of the Hessian
-    of lam_k'g_k + sigma w_u effort_k in its variables v: SX Functions of (v, fraction, P[,
-    lam_k, sigma]), and the two sparsities."""
+    of lam_k'g_k + sigma w_u effort_k in its variables v: SX Functions of (v, data, P[,
+    lam_k, sigma]) (``data``: the interval's, ``Transcription.interval_data``), and the two
+    sparsities."""
     F = tr.interval
-    v, frac, P = ca.SX.sym("v", n_v), ca.SX.sym("fraction"), ca.SX.sym("P", tr.P.size)
-    sizes = [F.size1_in(i) for i in range(F.n_in() - 2)]  # all but fraction and P
+    v, P = ca.SX.sym("v", n_v), ca.SX.sym("P", tr.P.size)
+    frac = ca.SX.sym("data", F.size1_in("data"))
+    sizes = [F.size1_in(i) for i in range(F.n_in() - 2)]  # all but data and P
     g, effort = F(*ca.vertsplit(v, np.cumsum([0] + sizes).tolist()), frac, P)
     lam, sigma = ca.SX.sym("lam", g.numel()), ca.SX.sym("sigma")
     J = ca.jacobian(g, v)
@@ -134,7 +136,7 @@ def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     x, p = ca.MX.sym("x", n_w), ca.MX.sym("p", P.numel())
     lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", n_g)
     v = ca.reshape(x[V.ravel(order="F").tolist()], n_v, N)
-    fractions = p[tr.P.slice("mesh_fractions")].T
+    fractions = tr.interval_data(p)  # one column per interval
     g_r = rest_g(x, p)
     g_of_jac, J_k = jac_k.map(N, [False, False, True], [False, False])(v, fractions, p)
     jac_g = ca.Function("nlp_jac_g", [x, p],

@@ -30,6 +30,7 @@ from ..models.layout import Entry, Layout
 from ..models.tyres import TyreModel
 from ..ocp import manoeuvre
 from ..ocp.base import Ocp, Start
+from . import road_data
 from .collocation import Collocation, coefficients
 from .mesh import graded
 
@@ -96,7 +97,7 @@ class Structure:
 
     def parameter_layout(self) -> Layout:
         """The layout of the NLP parameter vector P, without building the NLP."""
-        return parameter_layout(self.ocp(), self.method.intervals)
+        return parameter_layout(self.ocp(), self.method.intervals, self.method.degree)
 
 
 @dataclass(eq=False)
@@ -139,13 +140,16 @@ class Transcription:
         are ignored) and the mesh ``fractions`` (N positive values summing to 1; None: the
         problem's default mesh: the manoeuvre's ``fractions(problem, N)`` if it has one, else
         :func:`mesh.graded` by ``transcription.grading``)."""
-        values = {e.name: e.value(problem) for e in self.model.p}
-        values.update({e.name: e.value(problem) for e in self.ocp.parameters})
+        values = {e.name: e.value(problem) for e in self.model.p if e.road is None}
+        values.update({e.name: e.value(problem) for e in self.ocp.parameters if e.road is None})
         values.update({name: scales[name] for name in self.ocp.scale_names})
         if fractions is None and hasattr(self.ocp.manoeuvre, "fractions"):
             fractions = self.ocp.manoeuvre.fractions(problem, self.intervals)
         values["mesh_fractions"] = self._checked_fractions(fractions,
                                                             problem.transcription.grading)
+        length = None if self.ocp.horizon.free else values[self.ocp.horizon.length]
+        values.update(road_data.values(self.ocp, problem, length, values["mesh_fractions"],
+                                       self.colloc.tau[1:]))
         return self.P.pack(values)
 
     def _checked_fractions(self, fractions, grading: float) -> np.ndarray:
@@ -164,8 +168,38 @@ class Transcription:
         return self.P.unpack(P)
 
     def model_parameters(self, P: np.ndarray) -> np.ndarray:
-        """The model's parameter vector p out of P."""
-        return np.asarray(P, float)[self.P.block(self.model.p)]
+        """The model's parameter vector p out of P, for a model that reads no road data
+        (else :meth:`point_parameters`, the data differing from point to point)."""
+        if road_data.entries(self.ocp):
+            raise ValueError("the model reads road data: its parameters differ from point to "
+                             "point (Transcription.point_parameters)")
+        v = self.values(P)
+        return self.model.p.pack({e.name: v[e.name] for e in self.model.p})
+
+    def point_parameters(self, P: np.ndarray, k, tau) -> np.ndarray:
+        """The model's parameter vectors at local times ``tau`` (n,) of intervals ``k`` (n,),
+        (n, n_p): P's values, and the road data on the interval's polynomial through its
+        collocation points (``road_data``)."""
+        v = self.values(P)
+        k, tau = np.broadcast_arrays(np.asarray(k, int), np.asarray(tau, float))
+        road = road_data.sampled(self.ocp, v, self.method.degree, self.colloc.tau[1:],
+                                 k.ravel(), tau.ravel())
+        n = k.size
+        columns = {e.name: road[e.name] if e.road is not None else v[e.name]
+                   for e in self.model.p}
+        return np.column_stack([np.broadcast_to(np.asarray(columns[e.name], float).T,
+                                                (n, e.size)) if e.size > 1
+                                else np.broadcast_to(columns[e.name], (n,))[:, None]
+                                for e in self.model.p])
+
+    def interval_data(self, P):
+        """What each interval is given besides its variables, one column per interval (a
+        CasADi matrix, SX or MX like ``P``): its length as a fraction of the horizon, then the
+        road data at its collocation points (``road_data``)."""
+        q = self.P.split(P)
+        return ca.vertcat(q["mesh_fractions"].T,
+                          *road_data.per_interval(q, self.ocp, self.method.degree,
+                                                  self.intervals))
 
     def fractions(self, P: np.ndarray) -> np.ndarray:
         """Interval lengths as fractions of the horizon [-], (N,)."""
@@ -257,13 +291,15 @@ class Transcription:
         """Samples in time order: the interval starts and collocation points (and the interval
         ends for Legendre). Returns t [s], X (n, nx), U (n, nu), Z (n, nz) (nan where z is not
         a decision variable), ``is_colloc`` per sample, T, the mesh boundaries t_mesh (N+1,)
-        and the controls held on each interval U_mesh (N, nu), and the globals."""
+        and the controls held on each interval U_mesh (N, nu), the interval and local time of
+        each sample (``interval``, ``tau``), and the globals."""
         n = self.nodes(w, P)
         N, d = self.intervals, self.method.degree
         t_mesh, t_colloc = self.node_times(P, n["T"])
         nz = self.model.z.size
         nan = np.full(nz, np.nan)
         t, X, U, Z, is_colloc = [0.0], [n["X"][0]], [n["U"][0]], [nan], [False]
+        where = [(0, 0.0)]
         for k in range(N):
             for j in range(d):
                 t.append(t_colloc[k, j])
@@ -271,15 +307,18 @@ class Transcription:
                 U.append(n["U"][k])
                 Z.append(n["Z"][k, j])
                 is_colloc.append(True)
+                where.append((k, self.colloc.tau[j + 1]))
             if self.colloc.tau[-1] < 1.0:
                 t.append(t_mesh[k + 1])
                 X.append(n["X"][k + 1])
                 U.append(n["U"][min(k + 1, N - 1)])
                 Z.append(nan)
                 is_colloc.append(False)
+                where.append((k, 1.0))
         out = {"t": np.array(t), "X": np.array(X), "U": np.array(U), "Z": np.array(Z),
                "is_colloc": np.array(is_colloc), "T": n["T"], "t_mesh": t_mesh,
-               "U_mesh": n["U"]}
+               "U_mesh": n["U"], "interval": np.array([k for k, _ in where]),
+               "tau": np.array([tau for _, tau in where])}
         out.update({g: n[g] for g in self.ocp.globals.names})
         return out
 
@@ -290,12 +329,12 @@ class Transcription:
         (t = 0, Legendre interval ends) the algebraic loop is closed by Newton's method."""
         m = self.model
         raw = self.unpack(w, P)
-        p = self.model_parameters(P)
+        p = self.point_parameters(P, raw["interval"], raw["tau"])
         X, U, Z = raw["X"], raw["U"], raw["Z"].copy()
         for i in np.flatnonzero(~raw["is_colloc"]):
             after = Z[i + 1] if i + 1 < len(Z) and np.all(np.isfinite(Z[i + 1])) \
                 else np.zeros(m.z.size)
-            Z[i] = m.solve_algebraic(after, X[i], U[i], p)
+            Z[i] = m.solve_algebraic(after, X[i], U[i], p[i])
         out = m.evaluate(X, U, Z, p)
         return {self.ocp.horizon.variable: raw["t"], **m.x.columns(X), **m.u.columns(U),
                 **m.z.columns(Z), **m.y.columns(out["y"])}
@@ -422,13 +461,14 @@ class KktFunctions:
                            [ca.jtimes(self._grad_L_P, ca.vertcat(w, lam), ca.vertcat(dw, dlam))])
 
 
-def parameter_layout(ocp: Ocp, intervals: int) -> Layout:
-    """P = [model parameters, manoeuvre parameters, variable scales, mesh fractions]: a re-mesh
-    with the same N re-solves without a rebuild."""
+def parameter_layout(ocp: Ocp, intervals: int, degree: int) -> Layout:
+    """P = [model parameters, manoeuvre parameters, variable scales, mesh fractions, road data
+    per collocation point]: a re-mesh with the same N re-solves without a rebuild."""
     scales = Layout(tuple(Entry(name, description="variable scale") for name in ocp.scale_names))
-    return ocp.model.p + ocp.parameters + scales + Layout.of(
+    own = Layout(tuple(e for e in tuple(ocp.model.p) + tuple(ocp.parameters) if e.road is None))
+    return own + scales + Layout.of(
         Entry("mesh_fractions", "-", "interval lengths as fractions of the horizon",
-              size=intervals))
+              size=intervals)) + road_data.layout(ocp, intervals, degree)
 
 
 def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
@@ -436,9 +476,8 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     colloc = coefficients(method.degree, method.scheme)
     N, d = method.intervals, method.degree
     nx, nu, nz = model.x.size, model.u.size, model.z.size
-    P_layout = parameter_layout(ocp, N)
+    P_layout = parameter_layout(ocp, N, d)
     P, q = P_layout.symbols("P")
-    fraction = q["mesh_fractions"]
     s_x = ca.vertcat(*[q[n] for n in ocp.scaled_by(model.x)])
 
     # decision-vector layout
@@ -493,9 +532,11 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     T_in = ca.repmat(T_scaled, 1, N) if ocp.horizon.free else ca.SX(0, N)
     G_in = ca.repmat(ca.vertcat(*globals_.values()), 1, N) if globals_ else ca.SX(0, N)
     X = _columns(w, index["X"])
+    road = road_data.per_interval(q, ocp, d, N)  # (d, N) per road entry
     g_k, effort_k = interval.map(N, "serial")(
         X[:, :N], X[:, 1:], _columns(w, index["Xc"]), _columns(w, index["U"]),
-        _columns(w, index["Z"]), T_in, G_in, fraction.T, ca.repmat(P, 1, N))
+        _columns(w, index["Z"]), T_in, G_in, ca.vertcat(q["mesh_fractions"].T, *road),
+        ca.repmat(P, 1, N))
     g, lbg, ubg = [ca.vec(g_k)], [np.tile(lo_k, N)], [np.tile(hi_k, N)]
 
     def add(constraints) -> int:
@@ -508,11 +549,22 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
             count += n
         return count
 
+    def at_node(k: int) -> dict:
+        """The parameters at node k, the road data on the polynomial of the interval that
+        ends there (the first interval's at the first node)."""
+        if not road:
+            return q
+        k_int, tau = (k - 1, 1.0) if k > 0 else (0, 0.0)
+        column = ca.vertcat(*[block[:, k_int] for block in road])
+        return {**q, **road_data.between(column, ocp, d, colloc.tau[1:], tau)}
+
     row_counts = {"interval": interval.size1_out(0),
-                  "terminal": add(ocp.terminal(model.x.split(X_of(index["X"][N])), globals_, q)),
+                  "terminal": add(ocp.terminal(model.x.split(X_of(index["X"][N])), globals_,
+                                               at_node(N))),
                   "initial": add(ocp.initial_constraints(model.x.split(X_of(index["X"][0])),
-                                                         globals_, q))}
-    row_counts["node"] = [add(ocp.nodes(model.x.split(X_of(index["X"][k])), globals_, q))
+                                                         globals_, at_node(0)))}
+    row_counts["node"] = [add(ocp.nodes(model.x.split(X_of(index["X"][k])), globals_,
+                                        at_node(k)))
                           for k in range(N + 1)][0]
 
     mayer = objective = ocp.objective(T_scaled, globals_)
@@ -542,11 +594,12 @@ def interval_function(method: DirectCollocation, ocp: Ocp, colloc: Collocation,
                       P_layout: Layout) -> tuple[ca.Function, np.ndarray, np.ndarray]:
     """One collocation interval as an SX Function:
 
-    ``(X0, X1, Xc, U, Z, T~, G, fraction, P) -> (g, effort)`` with the scaled states at the
+    ``(X0, X1, Xc, U, Z, T~, G, data, P) -> (g, effort)`` with the scaled states at the
     interval's start and end (nx each), at its d collocation points (d nx, point after point),
     its control (nu), the algebraics at the collocation points (d nz), the scaled horizon
-    (1 for a free horizon, else 0 entries), the scaled globals, the interval's length as a
-    fraction of the horizon and the NLP parameter vector. ``g``: per collocation point the
+    (1 for a free horizon, else 0 entries), the scaled globals, the interval's data (its
+    length as a fraction of the horizon, then the road data at its collocation points:
+    ``Transcription.interval_data``) and the NLP parameter vector. ``g``: per collocation point the
     collocation equations, the algebraic equations, the model's path limits and the
     manoeuvre's path constraints, then continuity; ``effort``: fraction * |U|^2 (scaled).
     Also returns the numeric bounds of ``g``.
@@ -559,9 +612,11 @@ def interval_function(method: DirectCollocation, ocp: Ocp, colloc: Collocation,
     Xc_, U, Z = ca.SX.sym("Xc", d * nx), ca.SX.sym("U", nu), ca.SX.sym("Z", d * nz)
     T_scaled = ca.SX.sym("T", 1 if free else 0)
     G = ca.SX.sym("G", ocp.globals.size)
-    frac = ca.SX.sym("fraction")
+    road = road_data.entries(ocp)
+    data = ca.SX.sym("data", 1 + len(road) * d)
+    frac = data[0]
     P, q = P_layout.symbols("P")
-    p = P[P_layout.block(model.p)]
+    at_point = road_data.at_points(data[1:], ocp, d)
     s_x, s_u, s_z = (ca.vertcat(*[q[n] for n in ocp.scaled_by(lay)])
                      for lay in (model.x, model.u, model.z))
     T = T_scaled * q["scale_T"] if free else q[ocp.horizon.length]
@@ -581,13 +636,15 @@ def interval_function(method: DirectCollocation, ocp: Ocp, colloc: Collocation,
     h = T * frac
     for j in range(1, d + 1):
         z = Z[(j - 1) * nz:j * nz] * s_z
+        q_j = {**q, **at_point[j - 1]}
+        p = ca.vertcat(*[q_j[e.name] for e in model.p])
         out = model.f(x=Xc[j], u=u, z=z, p=p)
         slope = sum(colloc.C[r, j] * Xc[r] for r in range(d + 1))
         constrain((slope - h * out["xdot"]) / s_x, 0, 0)
         constrain(out["alg"] / s_z, 0, 0)
         if lo_h.size:
             constrain(out["h"], lo_h, hi_h)
-        for expr, lower, upper in ocp.path(model.x.split(Xc[j]), globals_, q):
+        for expr, lower, upper in ocp.path(model.x.split(Xc[j]), globals_, q_j):
             constrain(expr, lower, upper)
     end = sum(colloc.D[r] * Xc[r] for r in range(d + 1))
     constrain((X1 * s_x - end) / s_x, 0, 0)
@@ -595,6 +652,6 @@ def interval_function(method: DirectCollocation, ocp: Ocp, colloc: Collocation,
     if ocp.merge_subexpressions:  # not for the U-turn: its rounding moves a multi-start optimum
         g = ca.cse(g)
     effort = frac * ca.sumsqr(U)
-    F = ca.Function("interval", [X0, X1, Xc_, U, Z, T_scaled, G, frac, P], [g, effort],
-                    ["X0", "X1", "Xc", "U", "Z", "T", "G", "fraction", "P"], ["g", "effort"])
+    F = ca.Function("interval", [X0, X1, Xc_, U, Z, T_scaled, G, data, P], [g, effort],
+                    ["X0", "X1", "Xc", "U", "Z", "T", "G", "data", "P"], ["g", "effort"])
     return F, np.concatenate(lo).astype(float), np.concatenate(hi).astype(float)

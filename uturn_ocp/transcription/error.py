@@ -73,9 +73,9 @@ def _between(tr, poly: Polynomial, P: np.ndarray, tau: np.ndarray) -> dict:
     N, nx, m = poly.intervals, model.x.size, tau.size
     X = np.einsum("ij,kjn->kin", lagrange(poly.tau, tau), poly.nodes).reshape(N * m, nx)
     z0 = np.einsum("ij,kjn->kin", lagrange(poly.tau[1:], tau), poly.z_nodes)
-    p = tr.model_parameters(P)
+    p = tr.point_parameters(P, np.repeat(np.arange(N), m), np.tile(tau, N))  # (N m, n_p)
     U = np.repeat(poly.u, m, axis=0)
-    xup = np.vstack([X.T, U.T, np.tile(p[:, None], (1, N * m))])
+    xup = np.vstack([X.T, U.T, p.T])
     z = np.asarray(model.algebraic_solver.map(N * m)(z0.reshape(N * m, -1).T, xup)).T
     return model.evaluate(X, U, z, p)
 
