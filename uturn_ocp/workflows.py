@@ -16,7 +16,8 @@ from .analysis import sensitivity
 from .analysis.results import Result, result_of
 from .analysis.verify import interval_excess, verify, verify_all
 from .config.schema import Problem
-from .models import registry, validity
+from . import ocp
+from .models import registry
 from .ocp.base import Start
 from .solve import nlp, refinement, strategies
 from .transcription import Structure
@@ -35,13 +36,13 @@ def load_problem(path: str | Path | None = None,
     ``override_source`` and that key."""
     source = str(config.default_path() if path is None else path)
     problem = config.load(path, overrides, override_source)
-    return validity.check(problem, source, overrides, override_source)
+    return ocp.check(problem, source, overrides, override_source)
 
 
 def override(problem: Problem, overrides: Mapping[str, Any],
              source: str = "<override>") -> Problem:
     """A new problem with dotted-path values replaced, validated like a file."""
-    return validity.check(config.override(problem, overrides, source), source, overrides, source)
+    return ocp.check(config.override(problem, overrides, source), source, overrides, source)
 
 
 def _warm(warm_start: Result | None) -> dict | None:

@@ -150,13 +150,30 @@ def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = N
     """Read, override and validate a problem file against the schema (None: the bundled NVF
     problem). An error about an overridden key names ``override_source`` as its source."""
     path = default_path() if path is None else Path(path)
-    data = read_yaml(path)
+    data = _resolve_files(read_yaml(path), path.resolve().parent)
     if overrides:
         data = apply_overrides(data, overrides, override_source)
     try:
         return parse(data, str(path))
     except ProblemError as exc:
         raise attributed(exc, overrides, override_source) from None
+
+
+FILE_KEYS = ("file",)
+"""Keys whose value is a path: a relative one is relative to the problem file's folder."""
+
+
+def _resolve_files(data: Any, folder: Path) -> Any:
+    """``data`` with every relative path under a FILE_KEYS key made absolute against
+    ``folder`` (the problem file's), so the problem means the same from any working
+    directory."""
+    if isinstance(data, dict):
+        return {k: (str(folder / v) if k in FILE_KEYS and isinstance(v, str) and v
+                    and not Path(v).is_absolute() else _resolve_files(v, folder))
+                for k, v in data.items()}
+    if isinstance(data, list):
+        return [_resolve_files(v, folder) for v in data]
+    return data
 
 
 def override(problem: Problem, overrides: Mapping[str, Any], source: str = "<override>") -> Problem:

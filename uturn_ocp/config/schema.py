@@ -287,8 +287,26 @@ class Acceleration(_Frozen):
         default=75.0, description="length of the straight [m] (FS acceleration: 75 m)")
 
 
-FREE_SPEED = ("hairpin", "skidpad", "acceleration")
-"""The free-speed manoeuvre types (they need ``vehicle.powertrain`` and ``vehicle.brakes``)."""
+class RoadFile(_Frozen):
+    """Minimum time along a road read from a CSV file (centre line and widths), at free
+    speed, entry line to exit line."""
+
+    type: Literal["road_file"]
+    file: str = Field(
+        description="the road's CSV: x_m, y_m, w_tr_right_m, w_tr_left_m per point, the "
+        "centre line's position and its distances to the right and left edges [m]; a "
+        "relative path is relative to the problem file's folder")
+    entry_speed: EntrySpeed = Field(default=15.0, description="V at the entry line [m/s]")
+    entry: Literal["fixed", "free"] = Field(
+        default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
+        "entry_speed there [-]")
+    smoothing: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=2.0, description="wavelength the centre line's smoother halves [m]: removes "
+        "the noise of a measured line (its curvature is the line's second derivative); 0: "
+        "the points as given, joined by tangent arcs (a designed line of straights and arcs)")
+    spacing: Annotated[float, Field(gt=0.01, le=10)] = Field(
+        default=0.25, description="point spacing the line is resampled at before smoothing "
+        "[m]")
 
 
 def _manoeuvre_tag(value: Any) -> str:
@@ -301,7 +319,8 @@ def _manoeuvre_tag(value: Any) -> str:
 AnyManoeuvre = Annotated[Union[Annotated[Manoeuvre, Tag("uturn")],
                                Annotated[Hairpin, Tag("hairpin")],
                                Annotated[Skidpad, Tag("skidpad")],
-                               Annotated[Acceleration, Tag("acceleration")]],
+                               Annotated[Acceleration, Tag("acceleration")],
+                               Annotated[RoadFile, Tag("road_file")]],
                          Discriminator(_manoeuvre_tag)]
 
 

@@ -17,8 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-QUANTITIES = ("curvature",)
-"""The road quantities a model may read per point (``Entry.road``)."""
+QUANTITIES = ("curvature", "left", "right")
+"""The road quantities a model or a manoeuvre may read per point (``Entry.road``): the
+curvature [1/m], and the room for the CG left and right of the centre line with the car's
+footprint on the road [m]."""
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,21 @@ class RoadGeometry:
             return ()
         return tuple(b for b in (self.arc_start, self.arc_end) if 0 < b < self.length)
 
+    @property
+    def pieces(self) -> list[tuple[float, float]]:
+        """(length [m], curvature [1/m]) of each piece of one curvature, in order."""
+        out = [(self.entry, 0.0), (self.arc_length, self.kappa), (self.exit, 0.0)]
+        return [(length, k) for length, k in out if length > 0]
+
+    def curved_spans(self) -> list[tuple[float, float]]:
+        """(start, end) [m] of each piece that is not straight."""
+        return [(self.arc_start, self.arc_end)] if self.arc_angle > 0 else []
+
+    def edges(self, s) -> tuple[np.ndarray, np.ndarray]:
+        """Distances from the centre line to the left and the right road edge at s [m]."""
+        half = np.full(np.shape(s), self.width / 2)
+        return half, half
+
     def curvature(self, s) -> np.ndarray:
         """kappa(s) [1/m], positive turning left. A point on a break takes the value before
         it: the pieces are (s_i, s_i+1], as a collocation point on a node (Radau's last)
@@ -77,6 +94,8 @@ class RoadGeometry:
         """The road ``quantity`` (one of QUANTITIES) at the distances ``s`` [m]."""
         if quantity == "curvature":
             return self.curvature(s)
+        if quantity in ("left", "right"):
+            return np.full(np.shape(s), self.n_max)
         raise KeyError(f"road quantity {quantity!r} is not one of {QUANTITIES}")
 
     def xy(self, s, n) -> tuple[np.ndarray, np.ndarray]:

@@ -2,7 +2,7 @@
 
 The schema (``config``) checks types and ranges key by key; what needs the models' physics is
 checked here: a grip curve that is not positive, increasing and concave over the loads the car
-can reach, 0 < F_z <= 2 max(F_zf0, F_zr0) (a whole axle on its outer tyre). Such an error
+can reach in its manoeuvre (0 < F_z <= ``max_wheel_load``, which the manoeuvre gives). Such an error
 involves several keys (the car's mass and weight split set the loads, the grip keys the
 curve): it names the one the user changed (an override) if any, says what that key must be
 for the rest to hold, and lists the others with their values.
@@ -13,41 +13,26 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..config.errors import NO_VALUE, ProblemError
-from ..config.schema import FREE_SPEED, LinearLoadSensitivity, Problem, value_at
-from .blocks import G, static_loads
+from ..config.errors import ProblemError
+from ..config.schema import LinearLoadSensitivity, Problem, value_at
+from .blocks import G
 from .tyres import ConcaveTable, linear_load_sensitivity
 
 LOAD_KEYS = ("vehicle.mass", "vehicle.weight_front")
 """The keys that set the largest wheel load."""
 
 
-FREE_SPEED_TOP = 40.0
-"""Speed [m/s] of the downforce counted in the free-speed load bound."""
-
-
-def max_wheel_load(problem: Problem) -> float:
-    """Largest load any tyre can reach [N]: a whole axle on its outer tyre at constant speed;
-    at free speed the whole car and its downforce at FREE_SPEED_TOP on one tyre (longitudinal
-    and lateral transfer together)."""
-    v = problem.vehicle
-    if problem.manoeuvre.type in FREE_SPEED:
-        a = v.aero
-        return v.mass * G + 0.5 * a.air_density * a.lift_area * FREE_SPEED_TOP ** 2
-    return 2 * max(static_loads({"m": v.mass, "wf": v.weight_front}))
-
-
-def check(problem: Problem, source: str = "<problem>",
+def check(problem: Problem, max_wheel_load: float, source: str = "<problem>",
           overrides: Mapping[str, Any] | None = None,
           override_source: str = "<override>") -> Problem:
-    """``problem`` itself if its grip curve is usable over the loads the car reaches; else a
+    """``problem`` itself if its grip curve is usable up to ``max_wheel_load`` [N], the
+    largest load a tyre reaches in its manoeuvre (``manoeuvre.max_wheel_load``); else a
     ProblemError naming the key to change (an overridden one first, from
     ``override_source``), the value and the bound, and the other keys involved."""
     changed = list(overrides or ())
     try:
         _check_combined(problem)
-        _check_free_speed(problem)
-        _check_grip(problem, changed)
+        _check_grip(problem, changed, max_wheel_load)
     except ProblemError as exc:
         blamed = exc.path in changed
         raise exc.with_source(override_source if blamed else source) from None
@@ -63,32 +48,12 @@ def _check_combined(problem: Problem) -> None:
                            "'ellipse' with this law")
 
 
-def _check_free_speed(problem: Problem) -> None:
-    """A free-speed manoeuvre needs a powertrain, brakes and a road wider than the car."""
-    kind = problem.manoeuvre.type
-    if kind not in FREE_SPEED:
-        return
-    for key in ("powertrain", "brakes"):
-        if getattr(problem.vehicle, key) is None:
-            raise ProblemError(f"vehicle.{key}", NO_VALUE,
-                               f"required key is missing (manoeuvre.type {kind!r} is at free "
-                               "speed)")
-    v, road = problem.vehicle, problem.road
-    need = max(v.track_front, v.track_rear) + 2 * road.margin
-    if kind != "acceleration" and road.width <= need:
-        raise ProblemError("road.width", road.width,
-                           f"must be > {need:.4g} m, the car's footprint (the larger track "
-                           f"{max(v.track_front, v.track_rear):.4g} m plus twice road.margin "
-                           f"{road.margin:.4g} m)")
-
-
 def _context(problem: Problem, keys, skip: str) -> str:
     parts = [f"{k} = {value_at(problem, k):.6g}" for k in keys if k != skip]
     return ", ".join(parts)
 
 
-def _check_grip(problem: Problem, changed: list[str]) -> None:
-    fz_max = max_wheel_load(problem)
+def _check_grip(problem: Problem, changed: list[str], fz_max: float) -> None:
     grip = problem.tyre.grip
     if isinstance(grip, LinearLoadSensitivity):
         _check_linear(problem, grip, fz_max, changed)

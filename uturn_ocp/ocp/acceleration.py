@@ -31,6 +31,10 @@ class Acceleration(FreeSpeed):
     def of(cls, problem: Problem) -> "Acceleration":
         return cls()
 
+    @staticmethod
+    def check_width(problem: Problem) -> None:
+        """A straight run needs no width beyond the car's (its lateral offset stays free)."""
+
     def road(self, problem: Problem) -> RoadGeometry:
         """One straight of ``manoeuvre.length``."""
         r = problem.road

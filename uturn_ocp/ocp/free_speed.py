@@ -17,6 +17,7 @@ from typing import Callable, ClassVar
 import casadi as ca
 import numpy as np
 
+from ..config.errors import NO_VALUE, ProblemError
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.blocks import G, WHEELS, downforce, drag, static_loads, wheel_shares
@@ -43,6 +44,10 @@ GUESS_GRIP = 0.7
 """Share of mu g the start's speed profile brakes and accelerates at [-]."""
 ARC_DENSITY = 2.0
 """Mesh intervals per metre on the arc, relative to the straights [-]."""
+STRAIGHT_CURVATURE = 1e-9
+"""A piece of the road with |kappa| below this is straight, for the mesh [1/m]."""
+TOP_SPEED = 40.0
+"""Speed [m/s] of the downforce counted in the free-speed wheel-load bound."""
 
 
 @dataclass(frozen=True)
@@ -156,13 +161,17 @@ class FreeSpeed:
 
     # --- numbers for one problem ------------------------------------------------------------
     def fractions(self, problem: Problem, intervals: int) -> np.ndarray:
-        """Interval lengths as fractions of the road [-]: nodes on the arc's ends, the arc
-        ARC_DENSITY times denser than the straights, uniform on each piece
+        """Interval lengths as fractions of the road [-]: nodes where the curvature jumps,
+        the curved pieces ARC_DENSITY times denser than the straights, uniform on each piece
         (``transcription.grading`` is the U-turn's: grading the straights towards the arc
-        measured worse, docs/validation.md §5)."""
+        measured worse, docs/validation.md §5). A road of more pieces than half the
+        intervals (a smoothed line from a file) gets the same density without nodes on the
+        jumps: the intervals equidistribute it."""
         road = self.road(problem)
-        pieces = [(road.entry, 1.0), (road.arc_length, ARC_DENSITY), (road.exit, 1.0)]
-        pieces = [(length, w) for length, w in pieces if length > 0]
+        pieces = [(length, ARC_DENSITY if abs(k) > STRAIGHT_CURVATURE else 1.0)
+                  for length, k in road.pieces]
+        if len(pieces) > intervals // 2:
+            return _equidistributed(pieces, intervals)
         weight = np.array([length * w for length, w in pieces])
         counts = np.maximum(1, np.floor(intervals * weight / weight.sum())).astype(int)
         while counts.sum() < intervals:  # hand out the rest where intervals are longest
@@ -171,6 +180,35 @@ class FreeSpeed:
             counts[np.argmax(counts)] -= 1
         f = np.concatenate([np.full(c, length / c) for (length, _), c in zip(pieces, counts)])
         return f / f.sum()
+
+    # --- what a problem must satisfy -------------------------------------------------------
+    def check(self, problem: Problem) -> None:
+        """A free-speed manoeuvre needs a powertrain, brakes and a road wider than the car:
+        a ProblemError otherwise."""
+        for key in ("powertrain", "brakes"):
+            if getattr(problem.vehicle, key) is None:
+                raise ProblemError(f"vehicle.{key}", NO_VALUE,
+                                   f"required key is missing (manoeuvre.type {self.name!r} "
+                                   "is at free speed)")
+        self.check_width(problem)
+
+    @staticmethod
+    def check_width(problem: Problem) -> None:
+        v, road = problem.vehicle, problem.road
+        need = max(v.track_front, v.track_rear) + 2 * road.margin
+        if road.width <= need:
+            raise ProblemError("road.width", road.width,
+                               f"must be > {need:.4g} m, the car's footprint (the larger track "
+                               f"{max(v.track_front, v.track_rear):.4g} m plus twice "
+                               f"road.margin {road.margin:.4g} m)")
+
+    @staticmethod
+    def max_wheel_load(problem: Problem) -> float:
+        """Largest load a tyre can reach [N]: the whole car and its downforce at
+        TOP_SPEED on one tyre (longitudinal and lateral transfer together)."""
+        v = problem.vehicle
+        a = v.aero
+        return v.mass * G + 0.5 * a.air_density * a.lift_area * TOP_SPEED ** 2
 
     def reference(self, problem: Problem, model: VehicleModel):
         """(SteadyState, FreeGuess): the steady circle on the arc's centre line (nan for a
@@ -345,6 +383,17 @@ class FreeSpeed:
         out["peak_grip_use"] = float(max(np.max(g) for g in grips))
         out["max_power"] = float(np.max(trajectory.get("power", [np.nan])))
         return out
+
+
+def _equidistributed(pieces: list[tuple[float, float]], intervals: int) -> np.ndarray:
+    """Fractions of ``intervals`` intervals of equal weight (length x density) over the
+    pieces (length [m], density [-])."""
+    lengths = np.array([length for length, _ in pieces])
+    edges = np.r_[0.0, np.cumsum(lengths)]
+    work = np.r_[0.0, np.cumsum([length * w for length, w in pieces])]
+    nodes = np.interp(np.linspace(0.0, work[-1], intervals + 1), work, edges)
+    f = np.diff(nodes)
+    return f / f.sum()
 
 
 def slip_ratios(problem: Problem, F) -> dict:

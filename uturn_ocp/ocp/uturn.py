@@ -20,7 +20,7 @@ import numpy as np
 from ..config.schema import Problem
 from ..models import steady_state
 from ..models.base import VehicleModel
-from ..models.blocks import G
+from ..models.blocks import G, static_loads
 from ..models.layout import Entry, Layout
 from .base import Horizon, Ocp, Start
 
@@ -77,6 +77,17 @@ class UTurn:
     docs/validation.md §4): a re-mesh solves the default starts again (solve.refinement)."""
     place_mesh: ClassVar[bool] = False
     """The default mesh is kept as it is (``transcription.place`` null)."""
+
+    @staticmethod
+    def check(problem: Problem) -> None:
+        """Nothing beyond the car's own physics (``models.validity``)."""
+
+    @staticmethod
+    def max_wheel_load(problem: Problem) -> float:
+        """Largest load a tyre can reach at constant speed [N]: a whole axle on its outer
+        tyre."""
+        v = problem.vehicle
+        return 2 * max(static_loads({"m": v.mass, "wf": v.weight_front}))
 
     @classmethod
     def of(cls, problem: Problem) -> "UTurn":

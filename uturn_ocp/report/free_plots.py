@@ -42,8 +42,12 @@ def _label(name: str, r: Result) -> str:
 
 def _shade_arc(ax, r: Result) -> None:
     road = r.road
-    if road is not None and road.arc_angle > 0 and road.entry + road.exit > 0:
-        ax.axvspan(road.arc_start, road.arc_end, color="0.9", zorder=0, label="arc")
+    if road is None:
+        return
+    spans = road.curved_spans()
+    if spans and (spans[0][0] > 0 or spans[-1][1] < road.length):  # not curved throughout
+        for k, (a, b) in enumerate(spans):
+            ax.axvspan(a, b, color="0.9", zorder=0, label="curved road" if k == 0 else None)
 
 
 STRAIGHT_ASPECT = 0.25
@@ -57,7 +61,7 @@ def path_figure(results: dict) -> Figure:
     (the acceleration run) with its lateral axis stretched."""
     drawn = _drawable(results)
     road = next((r.road for r in drawn.values() if r.road is not None), None)
-    straight = road is not None and road.arc_angle == 0
+    straight = road is not None and not road.curved_spans()
     if road is not None and not straight:
         x0, y0 = road.xy(np.linspace(0.0, road.length, 400), np.zeros(400))
         aspect = (np.ptp(y0) + road.width) / max(np.ptp(x0) + road.width, 1e-9)
@@ -67,15 +71,18 @@ def path_figure(results: dict) -> Figure:
     ax = fig.subplots()
     if road is not None:
         s = np.linspace(0.0, road.length, 800)
-        half = road.n_max  # the CG's limits: the footprint on the road
-        for n, style in ((0.0, dict(color="0.6", linestyle="-.", linewidth=0.8,
-                                    label="road centre line")),
-                         (half, dict(color="0.4", linestyle=":", linewidth=1.0,
-                                     label="the CG's limits (footprint on the road)")),
-                         (-half, dict(color="0.4", linestyle=":", linewidth=1.0))):
-            ax.plot(*road.xy(s, np.full_like(s, n)), **style)
-        for k, n in enumerate((road.width / 2, -road.width / 2)):
-            ax.plot(*road.xy(s, np.full_like(s, n)), color="k", linewidth=1.6,
+        # the CG's limits: the footprint on the road
+        for n, style in ((0 * s, dict(color="0.6", linestyle="-.", linewidth=0.8,
+                                      label="road centre line")),
+                         (road.data("left", s), dict(color="0.4", linestyle=":", linewidth=1.0,
+                                                     label="the CG's limits (footprint on "
+                                                     "the road)")),
+                         (-road.data("right", s), dict(color="0.4", linestyle=":",
+                                                       linewidth=1.0))):
+            ax.plot(*road.xy(s, n), **style)
+        left, right = road.edges(s)
+        for k, n in enumerate((left, -right)):
+            ax.plot(*road.xy(s, n), color="k", linewidth=1.6,
                     label="road edges" if k == 0 else None)
         # the direction of travel: an arrow along the centre line near the start
         ends = 0.02 * road.length + np.array([0.0, min(4.0, 0.08 * road.length)])

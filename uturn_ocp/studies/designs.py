@@ -12,7 +12,7 @@ import numpy as np
 from ..config.errors import ProblemError
 from ..config.loader import override
 from ..config.schema import Problem
-from ..models import validity
+from .. import ocp
 
 RANGES = {
     "vehicle.mass": (330.0, 480.0),
@@ -38,7 +38,7 @@ def family(base: Problem, n: int = 20, seed: int = 9) -> list[tuple[str, dict]]:
     while len(out) < n:
         changes = {k: float(np.round(rng.uniform(*r), 4)) for k, r in RANGES.items()}
         try:
-            validity.check(override(base, changes, "<design family>"), "<design family>")
+            ocp.check(override(base, changes, "<design family>"), "<design family>")
         except ProblemError:
             continue
         out.append((f"d{len(out):02d}", changes))

@@ -11,7 +11,7 @@ import numpy as np
 from ..config.errors import ArgumentError
 from ..config.loader import override
 from ..config.schema import Problem
-from ..models import validity
+from .. import ocp
 
 
 MAX_POINTS = 100_000
@@ -72,7 +72,7 @@ def points(base: Problem, axes: Sequence[Axis], source: str = "<sweep>") -> list
         values = tuple(a.values[i] for a, i in zip(axes, grid_index))
         at = ", ".join(f"{k}={v!r}" for k, v in zip(keys, values))
         where = f"{source} (sweep point {at})"
-        problem = validity.check(override(base, dict(zip(keys, values)), where), where)
+        problem = ocp.check(override(base, dict(zip(keys, values)), where), where)
         out.append(Point(n, values, problem))
     return out
 
