@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from uturn_ocp.analysis import sensitivity
+from uturn_ocp.analysis import kkt, sensitivity, sparse
 from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
 
@@ -166,8 +166,8 @@ def test_an_unsolvable_compliant_form_falls_back_to_exact_equalities(nvf, monkey
     active rows are far from weak) the derivatives are those of the compliant form."""
     solution, s = derivatives_of(nvf, "bicycle")
     assert s.checks["active_rows"] == "compliant"
-    exact = sensitivity._compliance
-    monkeypatch.setattr(sensitivity, "_compliance", lambda sigma, fixed: np.where(
+    exact = kkt._compliance
+    monkeypatch.setattr(kkt, "_compliance", lambda sigma, fixed: np.where(
         fixed, exact(sigma, fixed), np.nan))
     fallback = sensitivity.of(solution)
     assert fallback.checks["active_rows"] == "exact"
@@ -180,8 +180,8 @@ def test_an_unsolvable_compliant_form_falls_back_to_exact_equalities(nvf, monkey
 
 def test_a_singular_system_is_a_residual_not_an_exception():
     K = ca.DM([[1.0, 1.0], [1.0, 1.0]])
-    _, residual, _ = sensitivity.linear_solve(ca.sparsify(K), np.array([[1.0], [0.0]]))
-    assert not residual <= sensitivity.RESIDUAL_TOL
+    _, residual, _ = sparse.linear_solve(ca.sparsify(K), np.array([[1.0], [0.0]]))
+    assert not residual <= sparse.RESIDUAL_TOL
 
 
 def test_a_degenerate_entry_is_a_range_not_a_number():
