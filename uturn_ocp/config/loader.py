@@ -19,7 +19,8 @@ from typing import Any, Mapping
 import yaml
 
 from .errors import NO_VALUE, ProblemError
-from .schema import Problem, parse, require_mapping
+from .messages import parse, require_mapping
+from .schema import Problem
 
 DEFAULT_PROBLEM = "nvf.yaml"
 
