@@ -298,7 +298,7 @@ class RoadFile(_Frozen):
         default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
         "entry_speed there [-]")
     smoothing: Annotated[float, Field(ge=0, le=100)] = Field(
-        default=2.0, description="wavelength the centre line's smoother halves [m]: removes "
+        default=4.0, description="wavelength the centre line's smoother halves [m]: removes "
         "the noise of a measured line (its curvature is the line's second derivative); 0: "
         "the points as given, joined by tangent arcs (a designed line of straights and arcs)")
     spacing: Annotated[float, Field(gt=0.01, le=10)] = Field(

@@ -32,6 +32,7 @@ import stat
 from dataclasses import dataclass
 from functools import lru_cache
 
+import casadi as ca
 import numpy as np
 
 from ..config.errors import ProblemError
@@ -278,9 +279,12 @@ def smoothed(points: np.ndarray, smoothing: float, spacing: float) -> np.ndarray
     resampled = np.column_stack([np.interp(u, chord, points[:, c]) for c in range(4)])
     h = u[1] - u[0]
     lam = (smoothing / (2 * math.pi * h)) ** 4
-    D = np.diff(np.eye(n), 2, axis=0)
-    A = np.eye(n) + lam * D.T @ D
-    resampled[:, :2] = np.linalg.solve(A, resampled[:, :2])
+    # (I + lam D'D) p = data, D the second differences: pentadiagonal, solved sparse
+    rows = np.arange(n - 2)
+    D = ca.DM.triplet(np.r_[rows, rows, rows].tolist(), np.r_[rows, rows + 1, rows + 2].tolist(),
+                      ca.DM(np.r_[np.ones(n - 2), -2 * np.ones(n - 2), np.ones(n - 2)]), n - 2, n)
+    A = ca.DM.eye(n) + lam * ca.mtimes(D.T, D)
+    resampled[:, :2] = np.asarray(ca.solve(A, ca.DM(resampled[:, :2]), "csparse"))
     return resampled
 
 
