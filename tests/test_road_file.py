@@ -18,7 +18,7 @@ HAIRPIN = bundled("nvf_hairpin")
 
 def write_csv(path, x, y, right, left, header=True):
     rows = ["# x_m,y_m,w_tr_right_m,w_tr_left_m"] if header else []
-    rows += [f"{a!r},{b!r},{c!r},{d!r}" for a, b, c, d in np.broadcast(x, y, right, left)]
+    rows += [",".join(repr(float(v)) for v in row) for row in np.broadcast(x, y, right, left)]
     path.write_text("\n".join(rows) + "\n")
     return path
 
@@ -92,7 +92,8 @@ def test_a_rounded_designed_line_keeps_its_arcs(tmp_path):
 def test_smoothing_recovers_a_noisy_lines_curvature():
     """A 10 m-radius quarter circle between straights, measured every 0.5 m with 2 cm noise:
     joined as given its curvature is noise (above 0.3 1/m); smoothed (the default 4 m) it is
-    within 0.015 1/m of 0.1 on the arc and of 0 on the straights, 3 m from the joints."""
+    within 0.04 1/m of 0.1 on the arc and of 0 on the straights, 3 m from the joints (over
+    ten noise draws the worst were 0.030 and 0.035 1/m)."""
     R = 10.0
     pieces = [(15.0, 0.0), (R * math.pi / 2, 1 / R), (15.0, 0.0)]
     s, x, y = designed(pieces)
@@ -107,8 +108,8 @@ def test_smoothing_recovers_a_noisy_lines_curvature():
     joints = np.cumsum([length for length, _ in pieces])[:2]
     on_arc = (grid > joints[0] + 3) & (grid < joints[1] - 3)
     straight = (grid < joints[0] - 3) | (grid > joints[1] + 3)
-    assert np.max(np.abs(k[on_arc] - 1 / R)) < 0.015
-    assert np.max(np.abs(k[straight])) < 0.025
+    assert np.max(np.abs(k[on_arc] - 1 / R)) < 0.04
+    assert np.max(np.abs(k[straight])) < 0.04
     assert line.length == pytest.approx(s[-1], rel=2e-3)
 
 

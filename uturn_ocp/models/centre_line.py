@@ -13,12 +13,14 @@ From the points to a road the car can drive (docs/hairpin.md §8):
    (penalised least squares on the second differences) whose ``smoothing`` is the wavelength
    [m] it halves: the noise of a GPS-derived line, whose curvature is its second derivative,
    is removed, a turn longer than that is kept.
-2. **Arcs through the points**: consecutive points are joined by circular arcs, tangent where
-   they meet (a G1 arc spline), the first arc's tangent from the circle through the first
-   three points. Each arc has one curvature, so the road's curvature is piecewise constant
-   with one piece per segment. Straights and arcs sampled exactly are reproduced exactly
-   (``smoothing: 0``, a designed line: the bundled hairpin's own centre line gives the
-   hairpin).
+2. **Arcs through the points**: consecutive points are joined by circular arcs. Each arc
+   takes the curvature of the circle through its end points and their neighbours (where the
+   two circles differ, where a straight meets an arc, the one that agrees with the next
+   circle out), and runs of arcs within SAME_CURVATURE of their mean are one piece of that
+   curvature. The road's curvature is piecewise constant; its shape is what that curvature
+   integrates to from the first point and its tangent. Straights and arcs sampled exactly
+   are reproduced exactly (``smoothing: 0``, a designed line: the bundled hairpin's own
+   centre line gives the hairpin).
 
 The road is then checked against the car (``check``): each width must leave room for the
 car's footprint, and 1 - n kappa > 0 on the whole road (an inner edge tighter than the road
@@ -35,7 +37,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..config.errors import ProblemError
+from ..config.errors import NO_VALUE, ProblemError
 
 COLUMNS = ("x_m", "y_m", "w_tr_right_m", "w_tr_left_m")
 """The CSV's columns, in the order they are read without a header."""
@@ -181,18 +183,22 @@ def _chord(k, u, theta, trig):
 
 # --- reading -----------------------------------------------------------------------------
 
+def _bad(path, text: str) -> ProblemError:
+    """The one-line error about the road file at ``path``."""
+    return ProblemError(KEY, NO_VALUE, f"{path}: {text}")
+
+
 def read_points(path: str) -> np.ndarray:
     """(n, 4) rows of COLUMNS from the CSV at ``path``; a ProblemError naming the file, the
     row and the value for anything else."""
-    where = str(path)
     try:
         info = os.stat(path)
     except OSError as exc:
-        raise ProblemError(KEY, path, f"must be a readable road file (CSV): {exc.strerror}")
+        raise _bad(path, f"must be a readable road file (CSV): {exc.strerror}")
     if not stat.S_ISREG(info.st_mode):
-        raise ProblemError(KEY, path, "must be a regular file (a CSV of the centre line)")
+        raise _bad(path, "must be a regular file (a CSV of the centre line)")
     if info.st_size > MAX_FILE_BYTES:
-        raise ProblemError(KEY, path, f"must be at most {MAX_FILE_BYTES >> 20} MiB")
+        raise _bad(path, f"must be at most {MAX_FILE_BYTES >> 20} MiB")
     with open(path, encoding="utf-8", errors="replace") as handle:
         lines = handle.read().splitlines()
     order, rows = list(COLUMNS), []
@@ -204,14 +210,14 @@ def read_points(path: str) -> np.ndarray:
         if any(f in COLUMNS for f in fields):  # the header
             missing = [c for c in COLUMNS if c not in fields]
             if missing:
-                raise ProblemError(KEY, path, f"{where}: line {number}: the header must name "
+                raise _bad(path, f"line {number}: the header must name "
                                    f"the columns {', '.join(COLUMNS)} (missing {missing})")
             order = fields
             continue
         if text.startswith("#"):
             continue
         if len(fields) != len(order):
-            raise ProblemError(KEY, path, f"{where}: line {number}: must have {len(order)} "
+            raise _bad(path, f"line {number}: must have {len(order)} "
                                f"comma-separated values ({', '.join(order)}), got {len(fields)}")
         values = []
         for name, field in zip(order, fields):
@@ -220,29 +226,29 @@ def read_points(path: str) -> np.ndarray:
             except ValueError:
                 value = math.nan
             if not math.isfinite(value):
-                raise ProblemError(KEY, path, f"{where}: line {number}: {name} must be a "
+                raise _bad(path, f"line {number}: {name} must be a "
                                    f"finite number, got {field!r}")
             values.append(value)
         rows.append([values[order.index(c)] for c in COLUMNS])
         if len(rows) > MAX_POINTS:
-            raise ProblemError(KEY, path, f"must have at most {MAX_POINTS} points")
+            raise _bad(path, f"must have at most {MAX_POINTS} points")
     if len(rows) < MIN_POINTS:
-        raise ProblemError(KEY, path, f"{where}: must have at least {MIN_POINTS} points of the "
+        raise _bad(path, f"must have at least {MIN_POINTS} points of the "
                            f"centre line, got {len(rows)}")
     points = np.array(rows)
     step = np.hypot(np.diff(points[:, 0]), np.diff(points[:, 1]))
     if np.any(step < MIN_STEP):
         i = int(np.argmax(step < MIN_STEP))
-        raise ProblemError(KEY, path, f"{where}: points {i + 1} and {i + 2} are "
+        raise _bad(path, f"points {i + 1} and {i + 2} are "
                            f"{step[i]:.3g} m apart: consecutive points must be at least "
                            f"{MIN_STEP:g} m apart")
     if np.any(points[:, 2:] <= 0):
         i, j = np.argwhere(points[:, 2:] <= 0)[0]
-        raise ProblemError(KEY, path, f"{where}: point {i + 1}: {COLUMNS[2 + j]} must be > 0 m, "
+        raise _bad(path, f"point {i + 1}: {COLUMNS[2 + j]} must be > 0 m, "
                            f"got {points[i, 2 + j]:g}")
     crossing = _self_intersection(points[:, :2])
     if crossing is not None:
-        raise ProblemError(KEY, path, f"{where}: the centre line crosses itself (segment "
+        raise _bad(path, f"the centre line crosses itself (segment "
                            f"{crossing[0] + 1} and segment {crossing[1] + 1}): a road segment "
                            "must not")
     return points
@@ -373,7 +379,7 @@ def check(road: CentreLine, path: str, footprint_text: str) -> None:
         room = edge - road.footprint
         if np.min(room) <= 0:
             i = int(np.argmin(room))
-            raise ProblemError(KEY, path, f"{path}: at s = {road.s[i]:.2f} m {name} "
+            raise _bad(path, f"at s = {road.s[i]:.2f} m {name} "
                                f"{edge[i]:.3g} m leaves no room for the car: it must be > "
                                f"{footprint_text}")
     k = road.kappa
@@ -382,7 +388,7 @@ def check(road: CentreLine, path: str, footprint_text: str) -> None:
     fold = np.abs(k) * inner
     if np.max(fold) >= 1:
         i = int(np.argmax(fold))
-        raise ProblemError(KEY, path, f"{path}: at s = {road.s[i]:.2f} m the centre line's "
+        raise _bad(path, f"at s = {road.s[i]:.2f} m the centre line's "
                            f"radius {1 / abs(k[i]):.3g} m is smaller than the distance "
                            f"{inner[i]:.3g} m to the inner edge: the inner edge folds (smooth "
                            "the line more, manoeuvre.smoothing, or narrow the road)")
