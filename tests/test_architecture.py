@@ -275,3 +275,31 @@ def test_no_module_imports_the_package_root():
                 if not ((root / f"{alias.name}.py").exists() or (root / alias.name).is_dir()):
                     offences.append(f"{path.relative_to(root)}:{node.lineno} {alias.name}")
     assert not offences, offences
+
+
+def test_every_registered_model_provides_the_columns_the_reports_read():
+    from uturn_ocp.report import missing_columns
+    tyre = TyreModel.of(uo.load_problem().tyre)
+    for name in registry.names():
+        model = registry.build(name, tyre)
+        variable = "s" if registry.info(name).speed == "free" else "t"
+        assert missing_columns(model, variable) == [], name
+
+
+def test_every_manoeuvre_declares_its_speed_once_and_is_in_the_schema():
+    """One class per manoeuvre type: its speed (the models it takes), its checks and its
+    largest wheel load are its own; the schema's manoeuvre types are exactly the registry's."""
+    import typing
+    from uturn_ocp import ocp
+    from uturn_ocp.config import schema
+    assert not hasattr(schema, "FREE_SPEED")
+    union = typing.get_args(typing.get_args(schema.AnyManoeuvre)[0])
+    tags = {typing.get_args(member)[1].tag for member in union}
+    assert tags == set(ocp.MANOEUVRES)
+    for name, kind in ocp.MANOEUVRES.items():
+        assert kind.name == name and kind.speed in ("constant", "free"), name
+        assert registry.pair(kind.speed), name
+        for method in ("of", "ocp", "check", "max_wheel_load", "reference", "scales", "start",
+                       "metrics", "metric_weights"):
+            assert callable(getattr(kind, method, None)), (name, method)
+
