@@ -20,13 +20,32 @@ _SEEN: list = []
 _TERMINATED: list = []
 
 
+_REQUESTS: list = []
+"""Every stop request (Ctrl-C or SIGTERM) this process has seen, never cleared: a loop asks
+:func:`since` whether one came after its :func:`mark`, so a request whose KeyboardInterrupt
+was lost (raised where Python ignores it, in a finaliser, say) still stops it."""
+
+
 def _raise(signum, frame):
     _SEEN.append(signum)
+    _REQUESTS.append(signum)
     raise KeyboardInterrupt
 
 
 def _hold(signum, frame):
     _SEEN.append(signum)
+    _REQUESTS.append(signum)
+
+
+def mark() -> int:
+    """A token for :func:`since`: the stop requests seen so far."""
+    return len(_REQUESTS)
+
+
+def since(token: int) -> bool:
+    """Whether Ctrl-C or SIGTERM came after ``token`` (:func:`mark`), in a block that
+    records it (:func:`watch`, :func:`deferred`, :func:`terminate_as_interrupt`)."""
+    return len(_REQUESTS) > token
 
 
 def _in_main_thread() -> bool:
@@ -69,6 +88,7 @@ def deferred():
 
 def _terminate(signum, frame):
     _TERMINATED.append(signum)
+    _REQUESTS.append(signum)
     signal.raise_signal(signal.SIGINT)  # whatever Ctrl-C does here now: raise, record or hold
 
 

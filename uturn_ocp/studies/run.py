@@ -322,11 +322,14 @@ def _walk(grid, keys, models, intervals, starts, strategy, chain_ranges, done, l
         if written == interrupt_after:  # the test hook: Ctrl-C now (held until the row is whole)
             os.kill(os.getpid(), signal.SIGINT)
 
+    asked = interrupts.mark()
     try:
         for chain in todo:
             send(chain)
         while pending:
             completed, _ = pool.wait(pending)
+            if interrupts.since(asked):  # a stop whose KeyboardInterrupt did not reach here
+                raise KeyboardInterrupt
             for future in completed:
                 chain, kind, i = pending.pop(future)
                 step = _outcome(future, grid[i].problem, chain.model)
