@@ -1,7 +1,7 @@
 """IPOPT's derivative Functions of a transcription, assembled from one interval's.
 
 The NLP maps one collocation interval Function over its N intervals
-(``direct_collocation.interval_function``), inlined into an SX graph. Left to itself, nlpsol
+(``interval.interval_function``), inlined into an SX graph. Left to itself, nlpsol
 differentiates that whole graph: the same interval's Jacobian and Hessian worked out N times
 over, most of a build (docs/performance.md §4). Here the interval's constraint
 Jacobian and Lagrangian Hessian are built once, in the interval's own variables
@@ -21,7 +21,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .direct_collocation import Transcription
+from .transcription import Transcription
 
 
 def interval_columns(tr: Transcription) -> np.ndarray:

@@ -1,0 +1,92 @@
+"""One collocation interval as an SX Function (:func:`interval_function`), which the NLP maps
+over its N intervals (``direct_collocation._transcribe``), and the decision-vector blocks it
+is given, one column per interval (:func:`_columns`)."""
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..models.layout import Layout
+from ..ocp.base import Ocp
+from . import road_data
+from .collocation import Collocation
+
+
+def _columns(w: ca.SX, index: np.ndarray) -> ca.SX:
+    """The block of ``w`` at ``index`` (N or N + 1 consecutive rows of a contiguous block) as a
+    matrix with one column per row of ``index``."""
+    rows = index.shape[0]
+    n = index.size
+    if n == 0:
+        return ca.SX(0, rows)
+    first = int(index.flat[0])
+    if not np.array_equal(index.ravel(), np.arange(first, first + n)):
+        raise ValueError("decision-vector block is not contiguous")
+    return ca.reshape(w[first:first + n], n // rows, rows)
+
+
+def interval_function(method: "DirectCollocation", ocp: Ocp, colloc: Collocation,
+                      P_layout: Layout) -> tuple[ca.Function, np.ndarray, np.ndarray]:
+    """One collocation interval as an SX Function:
+
+    ``(X0, X1, Xc, U, Z, T~, G, data, P) -> (g, effort)`` with the scaled states at the
+    interval's start and end (nx each), at its d collocation points (d nx, point after point),
+    its control (nu), the algebraics at the collocation points (d nz), the scaled horizon
+    (1 for a free horizon, else 0 entries), the scaled globals, the interval's data (its
+    length as a fraction of the horizon, then the road data at its collocation points:
+    ``Transcription.interval_data``) and the NLP parameter vector. ``g``: per collocation point the
+    collocation equations, the algebraic equations, the model's path limits and the
+    manoeuvre's path constraints, then continuity; ``effort``: fraction * |U|^2 (scaled).
+    Also returns the numeric bounds of ``g``.
+    """
+    model = ocp.model
+    d = method.degree
+    nx, nu, nz = model.x.size, model.u.size, model.z.size
+    free = ocp.horizon.free
+    X0, X1 = ca.SX.sym("X0", nx), ca.SX.sym("X1", nx)
+    Xc_, U, Z = ca.SX.sym("Xc", d * nx), ca.SX.sym("U", nu), ca.SX.sym("Z", d * nz)
+    T_scaled = ca.SX.sym("T", 1 if free else 0)
+    G = ca.SX.sym("G", ocp.globals.size)
+    road = road_data.entries(ocp)
+    data = ca.SX.sym("data", 1 + len(road) * d)
+    frac = data[0]
+    P, q = P_layout.symbols("P")
+    at_point = road_data.at_points(data[1:], ocp, d)
+    s_x, s_u, s_z = (ca.vertcat(*[q[n] for n in ocp.scaled_by(lay)])
+                     for lay in (model.x, model.u, model.z))
+    T = T_scaled * q["scale_T"] if free else q[ocp.horizon.length]
+    globals_ = ocp.globals.split(G)
+    lo_h, hi_h = model.h_bounds
+
+    rows, lo, hi = [], [], []
+
+    def constrain(expr, lower, upper):
+        rows.append(expr)
+        n = expr.numel()
+        lo.append(np.broadcast_to(lower, n))
+        hi.append(np.broadcast_to(upper, n))
+
+    Xc = [X0 * s_x] + [Xc_[j * nx:(j + 1) * nx] * s_x for j in range(d)]
+    u = U * s_u
+    h = T * frac
+    for j in range(1, d + 1):
+        z = Z[(j - 1) * nz:j * nz] * s_z
+        q_j = {**q, **at_point[j - 1]}
+        p = ca.vertcat(*[q_j[e.name] for e in model.p])
+        out = model.f(x=Xc[j], u=u, z=z, p=p)
+        slope = sum(colloc.C[r, j] * Xc[r] for r in range(d + 1))
+        constrain((slope - h * out["xdot"]) / s_x, 0, 0)
+        constrain(out["alg"] / s_z, 0, 0)
+        if lo_h.size:
+            constrain(out["h"], lo_h, hi_h)
+        for expr, lower, upper in ocp.path(model.x.split(Xc[j]), globals_, q_j):
+            constrain(expr, lower, upper)
+    end = sum(colloc.D[r] * Xc[r] for r in range(d + 1))
+    constrain((X1 * s_x - end) / s_x, 0, 0)
+    g = ca.vertcat(*rows)
+    if ocp.merge_subexpressions:  # not for the U-turn: its rounding moves a multi-start optimum
+        g = ca.cse(g)
+    effort = frac * ca.sumsqr(U)
+    F = ca.Function("interval", [X0, X1, Xc_, U, Z, T_scaled, G, data, P], [g, effort],
+                    ["X0", "X1", "Xc", "U", "Z", "T", "G", "data", "P"], ["g", "effort"])
+    return F, np.concatenate(lo).astype(float), np.concatenate(hi).astype(float)
