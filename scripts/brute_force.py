@@ -10,7 +10,7 @@ perturb all eleven keys of its ``RANGES`` at once, uniformly) and each model, th
   circle_k    the circle guess at a random 0.85-1.15 times the steady radius, the steer
               ramped at 0.4-1 times the rate limit, 0-8 deg of extra heading, the time axis
               scaled by 0.85-1.05 (12 starts)
-  sim_k       an open-loop simulation (IDAS, ``analysis.verify.simulate``) of a random
+  sim_k       an open-loop simulation (IDAS, ``analysis.integrate.simulate``) of a random
               structured steer: ramp in at a random rate to a random peak, settle to a random
               hold, unwind at a random rate into a random countersteer held for a random
               time, timed so the course peaks a random 0-4 deg past the exit heading; cut
@@ -43,7 +43,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 import uturn_ocp as uo  # noqa: E402
-from uturn_ocp.analysis import verify  # noqa: E402
+from uturn_ocp.analysis import integrate  # noqa: E402
 from uturn_ocp.ocp import Start  # noqa: E402
 from uturn_ocp.solve import nlp, strategies  # noqa: E402
 from uturn_ocp.studies.designs import family  # noqa: E402
@@ -87,8 +87,8 @@ def _simulate(problem, tr, knots, T_sim, n=400):
         steer[k + 1] = steer[k] + np.clip(target[k + 1] - steer[k], -rmax * h, rmax * h)
     rates = np.diff(steer) / h
     model = tr.model
-    sim = verify.simulate(model, model.param_values(problem), grid, {"delta_rate": rates},
-                          substeps=2)
+    sim = integrate.simulate(model, model.param_values(problem), grid, {"delta_rate": rates},
+                             substeps=2)
     return (sim, grid, rates) if sim.success and sim.t[-1] >= 0.99 * T_sim else None
 
 

@@ -9,7 +9,7 @@ optimal turns, the JSON and the figures.
    1434 N" per axle) and the h/t ratio each figure implies, via our own
    ``models.blocks.lateral_load_transfer``; the grip each axle loses, on our grip curve (nvf.yaml).
 2. A forward simulation of both models under the same fixed steering input (a ramp to a
-   constant road-wheel angle), like the paper's Figs 7-10, using ``verify.simulate`` (the
+   constant road-wheel angle), like the paper's Figs 7-10, using ``integrate.simulate`` (the
    integrator of the verification): trajectory and course angle chi vs t.
 3. The optimal (minimum-time) U-turns of both models, re-integrated by ``verify.verify``.
 

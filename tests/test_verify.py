@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from uturn_ocp.analysis import verify
+from uturn_ocp.analysis import integrate, verify
 from uturn_ocp.models import TyreModel, build
 from uturn_ocp.output import jsonable
 
@@ -93,8 +93,8 @@ def test_uses_the_mesh_boundaries_not_a_uniform_grid(solved):
 
 def test_straight_running_is_exact():
     model = build("four_wheel", TyreModel.of(NVF.tyre))
-    sim = verify.simulate(model, model.param_values(NVF), [0.0, 0.7, 2.0],
-                          {"delta_rate": [0.0, 0.0]})
+    sim = integrate.simulate(model, model.param_values(NVF), [0.0, 0.7, 2.0],
+                             {"delta_rate": [0.0, 0.0]})
     assert sim.success
     assert np.allclose(sim["x"], NVF.manoeuvre.speed * sim.t, atol=1e-9)
     for name in ("y", "psi", "beta", "r", "delta"):
@@ -143,7 +143,7 @@ def test_a_limit_excess_is_located_by_time_and_entry():
     loads = {f"Fz_{w}": np.full(t.size, 500.0) for w in ("fl", "fr", "rl", "rr")}
     loads["Fz_fr"][2] = -7.0                        # the front-right tyre pulls on the road
     columns = {**loads, "delta": np.zeros(t.size), "delta_rate": np.zeros(t.size)}
-    sim = verify.Simulation(t, columns, h, np.full_like(h, 0.1), np.array([-1, 0, 0]), True, "")
+    sim = integrate.Simulation(t, columns, h, np.full_like(h, 0.1), np.array([-1, 0, 0]), True, "")
     values = {"m": 300.0, "delta_max": 0.45, "delta_rate_max": 1.0}
     out = verify.limit_excess(model, sim, values)
     assert out["slip"][:3] == pytest.approx((0.2 * 0.1, 0.1, 0.5))

@@ -5,7 +5,7 @@ Transfer* gives a per-wheel weight transfer at 1.2 g (470 N / 717 N, "940 N and 
 axle) and simulates both models under a fixed steering input (its Figs 7-10). Here: the h/t
 ratio each figure implies and the transfer our ``models.blocks.lateral_load_transfer`` gives
 for it; the axle grip lost to a transfer on a grip curve; and both models re-integrated
-(``verify.simulate``) under the same ramp-and-hold steer. ``scripts/reproduce_paper.py`` adds
+(``integrate.simulate``) under the same ramp-and-hold steer. ``scripts/reproduce_paper.py`` adds
 the optimal turns, writes paper.json and the figures; docs/paper.md reads the numbers.
 """
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 from ..models import PAIR, G, TyreModel, build
 from ..models.blocks import lateral_load_transfer, static_loads
 from ..models.tyres import linear_load_sensitivity
-from . import verify
+from . import integrate
 
 PAPER = {"mass": 400.0, "weight_front": 0.42, "speed": 10.0, "ay_g": 1.2,
          "transfer_per_wheel": (470.0, 717.0), "transfer_per_axle": (940.0, 1434.0),
@@ -90,18 +90,18 @@ def steer_input(delta: float, duration: float, step: float = 0.05):
 
 
 def fixed_input(problem, delta: float, duration: float = SIM_TIME) -> dict:
-    """Both models (``models.PAIR``) under the same fixed input: {model: verify.Simulation}."""
+    """Both models (``models.PAIR``) under the same fixed input: {model: integrate.Simulation}."""
     tyre = TyreModel.of(problem.tyre)
     mesh, rates = steer_input(delta, duration)
     out = {}
     for name in PAIR:
         model = build(name, tyre)
-        out[name] = verify.simulate(model, model.param_values(problem), mesh,
-                                    {"delta_rate": rates}, substeps=5)
+        out[name] = integrate.simulate(model, model.param_values(problem), mesh,
+                                       {"delta_rate": rates}, substeps=5)
     return out
 
 
-def slip_angles(sim: verify.Simulation) -> np.ndarray:
+def slip_angles(sim: integrate.Simulation) -> np.ndarray:
     """(n, 2): the front and rear axle slip angles of a simulation [rad]."""
     return np.column_stack([sim["alpha_f"], sim["alpha_r"]])
 
@@ -112,7 +112,7 @@ def slip_limit(problem) -> float:
     return float(tyre.slip_limit(tyre.params.unpack(tyre.params.values(problem))))
 
 
-def summarise(sim: verify.Simulation, slip_limit: float, speed: float) -> dict:
+def summarise(sim: integrate.Simulation, slip_limit: float, speed: float) -> dict:
     """End-of-run chi [rad], radius V^2/a_y at the end [m], peak |alpha| [rad] and the time
     the slip limit is first exceeded [s] (None: never)."""
     alpha = slip_angles(sim)
