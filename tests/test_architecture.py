@@ -97,6 +97,17 @@ def test_the_import_graph_has_no_circle():
         visit(n)
 
 
+MAX_MODULE_LINES = 450
+"""Issue 21: a module owns one job; none is longer than this."""
+
+
+def test_no_module_is_over_450_lines():
+    lengths = {name: len(path.read_text().splitlines()) for name, path in _modules().items()}
+    offenders = sorted(f"{name} ({n} lines)" for name, n in lengths.items()
+                       if n > MAX_MODULE_LINES)
+    assert not offenders, f"modules over {MAX_MODULE_LINES} lines: " + ", ".join(offenders)
+
+
 def test_library_errors_name_arguments_not_flags():
     """Only cli.py speaks of flags: no string in a library raise starts like a flag."""
     offences = []
