@@ -178,3 +178,14 @@ def test_the_hairpins_own_centre_line_gives_the_hairpins_time(model, tmp_path):
     assert reference.success and result.success
     assert result.final_time == pytest.approx(reference.final_time, rel=1e-6)
     assert uo.verify(result, from_file).passed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["bicycle_free", "four_wheel_free"])
+def test_the_bundled_segment_solves_and_verifies_by_default(model):
+    problem = uo.load_problem(bundled("nvf_segment"))
+    result = uo.solve(problem, model)
+    assert result.success and result.refinement["converged"]
+    check = uo.verify(result, problem)
+    assert check.passed, check.reason
+
