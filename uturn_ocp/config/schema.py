@@ -306,6 +306,19 @@ class RoadFile(_Frozen):
         "[m]")
 
 
+class LaneChange(_Frozen):
+    """The ISO 3888-2 double lane change (obstacle avoidance) at free speed: minimum time
+    through its five sections (61 m), lane widths from the car's width."""
+
+    type: Literal["lane_change"]
+    entry_speed: EntrySpeed = Field(default=15.0, description="V at the entry line [m/s]")
+    entry: Literal["fixed", "free"] = Field(
+        default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
+        "entry_speed there [-]")
+    extra_width: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=0.0, description="added to every lane's ISO width [m] (0: the standard track)")
+
+
 def _manoeuvre_tag(value: Any) -> str:
     """The manoeuvre's ``type`` (uturn when absent: files older than the free-speed types)."""
     if isinstance(value, dict):
@@ -317,7 +330,8 @@ AnyManoeuvre = Annotated[Union[Annotated[Manoeuvre, Tag("uturn")],
                                Annotated[Hairpin, Tag("hairpin")],
                                Annotated[Skidpad, Tag("skidpad")],
                                Annotated[Acceleration, Tag("acceleration")],
-                               Annotated[RoadFile, Tag("road_file")]],
+                               Annotated[RoadFile, Tag("road_file")],
+                               Annotated[LaneChange, Tag("lane_change")]],
                          Discriminator(_manoeuvre_tag)]
 
 

@@ -5,11 +5,12 @@ from ..config.errors import ProblemError
 from ..models import validity
 from .acceleration import Acceleration
 from .hairpin import Hairpin
+from .lane_change import LaneChange
 from .road_file import RoadFile
 from .skidpad import Skidpad
 from .uturn import Guess, UTurn
 
-MANOEUVRES = {m.name: m for m in (UTurn, Hairpin, Skidpad, Acceleration, RoadFile)}
+MANOEUVRES = {m.name: m for m in (UTurn, Hairpin, Skidpad, Acceleration, RoadFile, LaneChange)}
 """The one list of manoeuvres: ``manoeuvre.type`` -> its class (structure and builder)."""
 
 
@@ -35,4 +36,4 @@ def check(problem, source: str = "<problem>", overrides=None,
 
 
 __all__ = ["Horizon", "Ocp", "Start", "Guess", "UTurn", "Hairpin", "Skidpad", "Acceleration",
-           "RoadFile", "MANOEUVRES", "manoeuvre", "check"]
+           "RoadFile", "LaneChange", "MANOEUVRES", "manoeuvre", "check"]

@@ -1,0 +1,90 @@
+"""The ISO 3888-2 double lane change (``manoeuvre.type: lane_change``, ocp/lane_change.py): its
+track from the car's width, the oracle (huge lanes: the straight run), and the bundled problem
+solved and verified."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import uturn_ocp as uo
+from uturn_ocp.ocp import lane_change
+
+from helpers import bundled, road as road_of, run_cli
+
+LANE_CHANGE, ACCEL = bundled("nvf_lane_change"), bundled("nvf_acceleration")
+
+
+def test_the_track_is_iso_3888_2_for_the_cars_width():
+    problem = uo.load_problem(LANE_CHANGE)
+    road = road_of(problem)
+    v = problem.vehicle
+    b = max(v.track_front, v.track_rear) + 2 * problem.road.margin  # the car's width
+    assert road.length == pytest.approx(61.0)
+    assert np.diff(road.ends) == pytest.approx([12.0, 13.5, 11.0, 12.5, 12.0])
+    width = road.upper - road.lower
+    assert width[0] == pytest.approx(1.1 * b + 0.25)
+    assert width[2] == pytest.approx(b + 1.0)
+    assert width[4] == pytest.approx(max(1.3 * b + 0.25, 3.0))
+    assert road.lower[2] == pytest.approx(road.upper[0] + 1.0)  # 1 m beside lane 1
+    assert road.lower[4] == pytest.approx(road.lower[0])         # back on lane 1's right edge
+    assert road.lower[0] == pytest.approx(-road.upper[0])        # lane 1 on the centre line
+    # the CG's room in each lane: the footprint (half the car) inside the edges
+    middle = (road.ends[:-1] + road.ends[1:]) / 2
+    assert road.data("left", middle) == pytest.approx(road.upper - b / 2)
+    assert road.data("right", middle) == pytest.approx(-road.lower - b / 2)
+    assert road.breaks == pytest.approx(tuple(road.ends[1:-1]))
+
+
+def test_extra_width_widens_every_lane_about_its_centre():
+    problem = uo.load_problem(LANE_CHANGE)
+    iso, wide = road_of(problem), road_of(uo.override(problem, {"manoeuvre.extra_width": 4.0}))
+    for k in (0, 2, 4):
+        assert wide.upper[k] - wide.lower[k] == pytest.approx(iso.upper[k] - iso.lower[k] + 4)
+        assert wide.upper[k] + wide.lower[k] == pytest.approx(iso.upper[k] + iso.lower[k])
+
+
+def test_the_start_runs_in_every_lane():
+    problem = uo.load_problem(LANE_CHANGE)
+    road = road_of(problem)
+    for k in (0, 2, 4):
+        s = np.linspace(road.ends[k] + 1e-6, road.ends[k + 1], 50)
+        n = road.centre(s)
+        assert np.all(n < road.upper[k] - road.footprint) and \
+            np.all(n > road.lower[k] + road.footprint), k
+
+
+@pytest.mark.parametrize("value", ["-1", "'wide'", "1000"])
+def test_a_bad_extra_width_is_one_line_and_exit_2(value, capsys):
+    code, _, err = run_cli(["solve", LANE_CHANGE, "--set", f"manoeuvre.extra_width={value}"],
+                           capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "extra_width" in err, err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["bicycle_free", "four_wheel_free"])
+def test_huge_lanes_give_the_straight_run(model):
+    """With lanes 100 m wider the lane change is a straight line: the acceleration run over
+    the same 61 m from the same entry speed, on the same mesh, to 1e-6."""
+    wide = uo.override(uo.load_problem(LANE_CHANGE), {"manoeuvre.extra_width": 100.0})
+    straight = uo.override(uo.load_problem(ACCEL), {"manoeuvre.length": 61.0,
+                                                    "manoeuvre.entry_speed": 15.0})
+    mesh = np.full(40, 1 / 40)
+    a = uo.solve(wide, model, 40, fractions=mesh)
+    b = uo.solve(straight, model, 40, fractions=mesh)
+    assert a.success and b.success
+    assert a.final_time == pytest.approx(b.final_time, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_the_bundled_lane_change_solves_verifies_and_keeps_to_the_lanes():
+    problem = uo.load_problem(LANE_CHANGE)
+    results = uo.solve_models(problem)
+    road = road_of(problem)
+    for name, result in results.items():
+        assert result.success, name
+        check = uo.verify(result, problem)
+        assert check.passed, (name, check.reason)
+        s, n = result.trajectory["s"], result.trajectory["n"]
+        left, right = road.data("left", s), road.data("right", s)
+        assert np.all(n <= left + 1e-6) and np.all(-n <= right + 1e-6), name
+        assert np.max(n) > road.lower[2]  # it did change lanes
