@@ -170,11 +170,11 @@ def test_a_road_file_that_is_not_one_is_refused(what, tmp_path, capsys):
 @pytest.mark.parametrize("model", ["bicycle_free", "four_wheel_free"])
 def test_the_hairpins_own_centre_line_gives_the_hairpins_time(model, tmp_path):
     """The oracle: the same road through the file gives the same minimum time to 1e-6 (the
-    road as arcs through its points, the mesh on its pieces, placed alike)."""
+    road as arcs through its points, the mesh on its pieces, placed alike), and verifies."""
     hairpin_csv(tmp_path)
     from_file = uo.load_problem(problem_file(tmp_path, "hairpin.csv", smoothing=0))
-    reference = uo.solve(uo.load_problem(HAIRPIN), model)
-    result = uo.solve(from_file, model)
+    reference = uo.solve_models(uo.load_problem(HAIRPIN), [model])[model]
+    result = uo.solve_models(from_file, [model])[model]
     assert reference.success and result.success
     assert result.final_time == pytest.approx(reference.final_time, rel=1e-6)
     assert uo.verify(result, from_file).passed
@@ -184,7 +184,7 @@ def test_the_hairpins_own_centre_line_gives_the_hairpins_time(model, tmp_path):
 @pytest.mark.parametrize("model", ["bicycle_free", "four_wheel_free"])
 def test_the_bundled_segment_solves_and_verifies_by_default(model):
     problem = uo.load_problem(bundled("nvf_segment"))
-    result = uo.solve(problem, model)
+    result = uo.solve_models(problem, [model])[model]
     assert result.success and result.refinement["converged"]
     check = uo.verify(result, problem)
     assert check.passed, check.reason

@@ -319,6 +319,28 @@ class LaneChange(_Frozen):
         default=0.0, description="added to every lane's ISO width [m] (0: the standard track)")
 
 
+class Slalom(_Frozen):
+    """An FS-style slalom at free speed: cones on a straight line, passed on alternate sides,
+    minimum time from the entry line to the exit line (the road is ``road.width`` wide)."""
+
+    type: Literal["slalom"]
+    entry_speed: EntrySpeed = Field(default=12.0, description="V at the entry line [m/s]")
+    entry: Literal["fixed", "free"] = Field(
+        default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
+        "entry_speed there [-]")
+    cones: Annotated[int, Field(ge=1, le=100)] = Field(default=6, description="number of cones [-]")
+    pitch: Annotated[float, Field(ge=2, le=100)] = Field(default=10.0,
+                                                        description="distance between cones [m]")
+    first: Annotated[float, Field(ge=1, le=200)] = Field(
+        default=10.0, description="entry line to the first cone [m]")
+    exit_length: Annotated[float, Field(ge=1, le=200)] = Field(
+        default=10.0, description="last cone to the exit line [m]")
+    offset: Annotated[float, Field(ge=0, le=10)] | None = Field(
+        default=None, description="how far beside each cone the CG must pass [m] (the first "
+        "cone on the car's left, then alternately); null: the car's footprint plus the cone's "
+        "base radius, 0.15 m (the car just clears it)")
+
+
 def _manoeuvre_tag(value: Any) -> str:
     """The manoeuvre's ``type`` (uturn when absent: files older than the free-speed types)."""
     if isinstance(value, dict):
@@ -331,7 +353,8 @@ AnyManoeuvre = Annotated[Union[Annotated[Manoeuvre, Tag("uturn")],
                                Annotated[Skidpad, Tag("skidpad")],
                                Annotated[Acceleration, Tag("acceleration")],
                                Annotated[RoadFile, Tag("road_file")],
-                               Annotated[LaneChange, Tag("lane_change")]],
+                               Annotated[LaneChange, Tag("lane_change")],
+                               Annotated[Slalom, Tag("slalom")]],
                          Discriminator(_manoeuvre_tag)]
 
 

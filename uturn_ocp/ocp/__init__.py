@@ -8,9 +8,11 @@ from .hairpin import Hairpin
 from .lane_change import LaneChange
 from .road_file import RoadFile
 from .skidpad import Skidpad
+from .slalom import Slalom
 from .uturn import Guess, UTurn
 
-MANOEUVRES = {m.name: m for m in (UTurn, Hairpin, Skidpad, Acceleration, RoadFile, LaneChange)}
+MANOEUVRES = {m.name: m for m in (UTurn, Hairpin, Skidpad, Acceleration, RoadFile, LaneChange,
+                                   Slalom)}
 """The one list of manoeuvres: ``manoeuvre.type`` -> its class (structure and builder)."""
 
 
@@ -36,4 +38,4 @@ def check(problem, source: str = "<problem>", overrides=None,
 
 
 __all__ = ["Horizon", "Ocp", "Start", "Guess", "UTurn", "Hairpin", "Skidpad", "Acceleration",
-           "RoadFile", "LaneChange", "MANOEUVRES", "manoeuvre", "check"]
+           "RoadFile", "LaneChange", "Slalom", "MANOEUVRES", "manoeuvre", "check"]
