@@ -61,3 +61,19 @@ def road(problem):
     """The road of ``problem``'s manoeuvre (each free-speed manoeuvre builds its own)."""
     from uturn_ocp.ocp import manoeuvre
     return manoeuvre(problem).road(problem)
+
+
+def straight_run_times(problem, model: str, intervals: int, length: float,
+                       entry_speed: float) -> tuple[float, float]:
+    """(T of ``problem``, T of the bundled acceleration run over ``length`` [m] from
+    ``entry_speed`` [m/s]), each one solve of ``model`` on the same uniform mesh of
+    ``intervals``: the oracle of a manoeuvre that reduces to a straight line."""
+    import numpy as np
+    import uturn_ocp as uo
+    straight = uo.override(uo.load_problem(bundled("nvf_acceleration")),
+                           {"manoeuvre.length": length, "manoeuvre.entry_speed": entry_speed})
+    mesh = np.full(intervals, 1 / intervals)
+    a, b = (uo.solve(p, model, intervals, fractions=mesh) for p in (problem, straight))
+    assert a.success and b.success, (a.status, b.status)
+    return a.final_time, b.final_time
+

@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from uturn_ocp.ocp import lane_change
 
-from helpers import bundled, road as road_of, run_cli
+from helpers import bundled, road as road_of, run_cli, straight_run_times
 
-LANE_CHANGE, ACCEL = bundled("nvf_lane_change"), bundled("nvf_acceleration")
+LANE_CHANGE = bundled("nvf_lane_change")
 
 
 def test_the_track_is_iso_3888_2_for_the_cars_width():
@@ -66,13 +65,8 @@ def test_huge_lanes_give_the_straight_run(model):
     """With lanes 100 m wider the lane change is a straight line: the acceleration run over
     the same 61 m from the same entry speed, on the same mesh, to 1e-6."""
     wide = uo.override(uo.load_problem(LANE_CHANGE), {"manoeuvre.extra_width": 100.0})
-    straight = uo.override(uo.load_problem(ACCEL), {"manoeuvre.length": 61.0,
-                                                    "manoeuvre.entry_speed": 15.0})
-    mesh = np.full(40, 1 / 40)
-    a = uo.solve(wide, model, 40, fractions=mesh)
-    b = uo.solve(straight, model, 40, fractions=mesh)
-    assert a.success and b.success
-    assert a.final_time == pytest.approx(b.final_time, rel=1e-6)
+    lane_change, straight = straight_run_times(wide, model, 40, 61.0, 15.0)
+    assert lane_change == pytest.approx(straight, rel=1e-6)
 
 
 @pytest.mark.slow

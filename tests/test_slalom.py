@@ -8,9 +8,9 @@ import pytest
 import uturn_ocp as uo
 from uturn_ocp.ocp.slalom import CONE_RADIUS
 
-from helpers import bundled, road as road_of, run_cli
+from helpers import bundled, road as road_of, run_cli, straight_run_times
 
-SLALOM, ACCEL = bundled("nvf_slalom"), bundled("nvf_acceleration")
+SLALOM = bundled("nvf_slalom")
 
 
 def test_the_gates_alternate_and_clear_the_cones():
@@ -54,13 +54,8 @@ def test_no_offset_gives_the_straight_run(model):
     acceleration run's over the same 70 m from the same entry speed, on the same mesh (nodes
     on the cones, where the gates hold), to 1e-6."""
     flat = uo.override(uo.load_problem(SLALOM), {"manoeuvre.offset": 0.0})
-    straight = uo.override(uo.load_problem(ACCEL), {"manoeuvre.length": 70.0,
-                                                    "manoeuvre.entry_speed": 12.0})
-    mesh = np.full(70, 1 / 70)
-    a = uo.solve(flat, model, 70, fractions=mesh)
-    b = uo.solve(straight, model, 70, fractions=mesh)
-    assert a.success and b.success
-    assert a.final_time == pytest.approx(b.final_time, rel=1e-6)
+    slalom, straight = straight_run_times(flat, model, 70, 70.0, 12.0)
+    assert slalom == pytest.approx(straight, rel=1e-6)
 
 
 @pytest.mark.slow

@@ -75,7 +75,7 @@ def _interval_integrator(model: VehicleModel, grid: tuple, road_tau: tuple = ())
     q = ca.SX.sym("q", nu + 1 + model.p.size + len(road) * len(road_tau))
     p = q[nu + 1:nu + 1 + model.p.size]
     if road:
-        weights, r = road_data.basis(np.asarray(road_tau), t), q[nu + 1 + model.p.size:]
+        weights, r = road_data.basis_at(np.asarray(road_tau), t), q[nu + 1 + model.p.size:]
         n_tau = len(road_tau)
         value = {e.name: sum(weights[j] * r[i * n_tau + j] for j in range(n_tau))
                  for i, e in enumerate(road)}

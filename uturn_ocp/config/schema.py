@@ -257,14 +257,20 @@ class Manoeuvre(_Frozen):
 EntrySpeed = Annotated[float, Field(gt=0.5, le=80)]
 
 
-class Hairpin(_Frozen):
-    """Minimum time through the hairpin ``road`` at free speed, entry line to exit line."""
+class _Entry(_Frozen):
+    """What a run from an entry line says of its entry (the base of the manoeuvres that have
+    one)."""
 
-    type: Literal["hairpin"]
     entry_speed: EntrySpeed = Field(default=15.0, description="V at the entry line [m/s]")
     entry: Literal["fixed", "free"] = Field(
         default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
         "entry_speed there [-]")
+
+
+class Hairpin(_Entry):
+    """Minimum time through the hairpin ``road`` at free speed, entry line to exit line."""
+
+    type: Literal["hairpin"]
 
 
 class Skidpad(_Frozen):
@@ -284,7 +290,7 @@ class Acceleration(_Frozen):
         default=75.0, description="length of the straight [m] (FS acceleration: 75 m)")
 
 
-class RoadFile(_Frozen):
+class RoadFile(_Entry):
     """Minimum time along a road read from a CSV file (centre line and widths), at free
     speed, entry line to exit line."""
 
@@ -293,10 +299,6 @@ class RoadFile(_Frozen):
         description="the road's CSV: x_m, y_m, w_tr_right_m, w_tr_left_m per point, the "
         "centre line's position and its distances to the right and left edges [m]; a "
         "relative path is relative to the problem file's folder")
-    entry_speed: EntrySpeed = Field(default=15.0, description="V at the entry line [m/s]")
-    entry: Literal["fixed", "free"] = Field(
-        default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
-        "entry_speed there [-]")
     smoothing: Annotated[float, Field(ge=0, le=100)] = Field(
         default=4.0, description="wavelength the centre line's smoother halves [m]: removes "
         "the noise of a measured line (its curvature is the line's second derivative); 0: "
@@ -306,28 +308,21 @@ class RoadFile(_Frozen):
         "[m]")
 
 
-class LaneChange(_Frozen):
+class LaneChange(_Entry):
     """The ISO 3888-2 double lane change (obstacle avoidance) at free speed: minimum time
     through its five sections (61 m), lane widths from the car's width."""
 
     type: Literal["lane_change"]
-    entry_speed: EntrySpeed = Field(default=15.0, description="V at the entry line [m/s]")
-    entry: Literal["fixed", "free"] = Field(
-        default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
-        "entry_speed there [-]")
     extra_width: Annotated[float, Field(ge=0, le=100)] = Field(
         default=0.0, description="added to every lane's ISO width [m] (0: the standard track)")
 
 
-class Slalom(_Frozen):
+class Slalom(_Entry):
     """An FS-style slalom at free speed: cones on a straight line, passed on alternate sides,
     minimum time from the entry line to the exit line (the road is ``road.width`` wide)."""
 
     type: Literal["slalom"]
     entry_speed: EntrySpeed = Field(default=12.0, description="V at the entry line [m/s]")
-    entry: Literal["fixed", "free"] = Field(
-        default="fixed", description="fixed: V = entry_speed at the entry line; free: V <= "
-        "entry_speed there [-]")
     cones: Annotated[int, Field(ge=1, le=100)] = Field(default=6, description="number of cones [-]")
     pitch: Annotated[float, Field(ge=2, le=100)] = Field(default=10.0,
                                                         description="distance between cones [m]")

@@ -335,16 +335,7 @@ class FreeSpeed:
             V, a_t, F, k, w = along(s)
             return {"ax": a_t, "ay": V * V * k, **slip_ratios(problem, F)}
 
-        def controls(s_mesh):
-            mid = 0.5 * (s_mesh[:-1] + s_mesh[1:])
-            V, a_t, F, k, w = along(mid)
-            dt = np.diff(np.interp(s_mesh, grid, t_grid))
-            x = states(s_mesh)
-            rates = {name: np.diff(x[src]) / dt for name, src in
-                     (("delta_rate", "delta"), ("F_drive_rate", "F_drive"),
-                      ("F_brake_rate", "F_brake"))}
-            return {**rates, "F_lon": F, "F_lat": m * V * V * k}
-
+        controls = start_controls(along, states, grid, t_grid, m)
         return Start(road.length, states, algebraics, controls, {"tf": guess.T})
 
     # --- reading a solution -----------------------------------------------------------------
@@ -394,6 +385,21 @@ def _equidistributed(pieces: list[tuple[float, float]], intervals: int) -> np.nd
     nodes = np.interp(np.linspace(0.0, work[-1], intervals + 1), work, edges)
     f = np.diff(nodes)
     return f / f.sum()
+
+
+def start_controls(along, states, grid, t_grid, mass: float):
+    """``controls(s_mesh)`` of a quasi-steady start: the rates of its steer and forces between
+    the mesh nodes (``states``), and the point mass's forces at each interval's middle
+    (``along(s)`` -> V, a_t, F, kappa, ...); ``t_grid`` the time at the distances ``grid``."""
+    def controls(s_mesh):
+        V, _, F, k = along(0.5 * (s_mesh[:-1] + s_mesh[1:]))[:4]
+        dt = np.diff(np.interp(s_mesh, grid, t_grid))
+        x = states(s_mesh)
+        rates = {name: np.diff(x[src]) / dt for name, src in
+                 (("delta_rate", "delta"), ("F_drive_rate", "F_drive"),
+                  ("F_brake_rate", "F_brake"))}
+        return {**rates, "F_lon": F, "F_lat": mass * V * V * k}
+    return controls
 
 
 def slip_ratios(problem: Problem, F) -> dict:

@@ -46,14 +46,21 @@ class Hairpin(FreeSpeed):
                             self.n_max(problem), r.width)
 
     def ocp(self, model: VehicleModel) -> Ocp:
-        params = self.road_parameters() + Layout.of(
-            Entry("entry_speed", "m/s", "speed at the entry line",
-                  source="manoeuvre.entry_speed"))
-        lower = 0.0 if self.entry == "fixed" else -float("inf")
+        return entry_run(self, model)
 
-        def entry(x, g, q):
-            return [((x["V"] - q["entry_speed"]) / q["scale_V"], lower, 0.0)]
 
-        return self.free_ocp(model, parameters=params, globals=FINAL_TIME,
-                             initial=initial_values(model, STRAIGHT), terminal=self.final_time,
-                             initial_constraints=entry)
+def entry_run(manoeuvre: FreeSpeed, model: VehicleModel, parameters: Layout = Layout()) -> Ocp:
+    """The Ocp of a run from an entry line: straight running along the road there (STRAIGHT),
+    V = ``entry_speed`` (``manoeuvre.entry`` free: V <= it), the exit state free, minimum
+    time; ``parameters``: the manoeuvre's own beyond the road's and the entry speed."""
+    params = manoeuvre.road_parameters() + Layout.of(
+        Entry("entry_speed", "m/s", "speed at the entry line",
+              source="manoeuvre.entry_speed")) + parameters
+    lower = 0.0 if manoeuvre.entry == "fixed" else -float("inf")
+
+    def entry(x, g, q):
+        return [((x["V"] - q["entry_speed"]) / q["scale_V"], lower, 0.0)]
+
+    return manoeuvre.free_ocp(model, parameters=params, globals=FINAL_TIME,
+                              initial=initial_values(model, STRAIGHT),
+                              terminal=manoeuvre.final_time, initial_constraints=entry)

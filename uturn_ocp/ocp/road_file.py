@@ -25,9 +25,9 @@ from ..models.blocks import G, downforce, drag
 from ..models.centre_line import CentreLine, check, load
 from ..models.layout import Entry, Layout
 from .base import Ocp, Start
-from .free_speed import (FINAL_TIME, FreeGuess, FreeSpeed, _mu, _steady_state, initial_values,
-                         slip_ratios)
-from .hairpin import STRAIGHT
+from .free_speed import (FreeGuess, FreeSpeed, _mu, _steady_state, slip_ratios,
+                         start_controls)
+from .hairpin import entry_run
 
 GUESS_LATERAL = 0.8
 """Share of mu g the start's speed profile turns at [-]."""
@@ -73,20 +73,11 @@ class RoadFile(FreeSpeed):
               f"{problem.road.margin:.3g} m)")
 
     def ocp(self, model: VehicleModel) -> Ocp:
-        params = self.road_parameters() + Layout.of(
-            Entry("entry_speed", "m/s", "speed at the entry line", source="manoeuvre.entry_speed"),
+        return entry_run(self, model, Layout.of(
             Entry("n_left", "m", "largest n with the footprint on the road (left edge)",
                   road="left"),
             Entry("n_right", "m", "largest -n with the footprint on the road (right edge)",
-                  road="right"))
-        lower = 0.0 if self.entry == "fixed" else -float("inf")
-
-        def entry(x, g, q):
-            return [((x["V"] - q["entry_speed"]) / q["scale_V"], lower, 0.0)]
-
-        return self.free_ocp(model, parameters=params, globals=FINAL_TIME,
-                             initial=initial_values(model, STRAIGHT), terminal=self.final_time,
-                             initial_constraints=entry)
+                  road="right")))
 
     @staticmethod
     def on_road(x, g, q):
@@ -166,15 +157,6 @@ class RoadFile(FreeSpeed):
             V, a_t, F, k = along(s)
             return {"ax": a_t, "ay": V * V * k, **slip_ratios(problem, F)}
 
-        def controls(s_mesh):
-            mid = 0.5 * (s_mesh[:-1] + s_mesh[1:])
-            V, a_t, F, k = along(mid)
-            dt = np.diff(np.interp(s_mesh, grid, t_grid))
-            x = states(s_mesh)
-            rates = {name: np.diff(x[src]) / dt for name, src in
-                     (("delta_rate", "delta"), ("F_drive_rate", "F_drive"),
-                      ("F_brake_rate", "F_brake"))}
-            return {**rates, "F_lon": F, "F_lat": m * V * V * k}
-
-        return Start(road.length, states, algebraics, controls, {"tf": guess.T})
+        return Start(road.length, states, algebraics,
+                     start_controls(along, states, grid, t_grid, m), {"tf": guess.T})
 

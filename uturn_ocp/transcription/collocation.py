@@ -28,11 +28,10 @@ def coefficients(degree: int, scheme: str = "radau") -> Collocation:
     tau = np.append(0.0, ca.collocation_points(degree, scheme))
     n = degree + 1
     C, D, B = np.zeros((n, n)), np.zeros(n), np.zeros(n)
-    for j, basis in enumerate(_basis(tau)):
-        D[j] = basis(1.0)
-        derivative = np.polyder(basis)
-        C[j, :] = derivative(tau)
-        B[j] = np.polyint(basis)(1.0)
+    for j, l_j in enumerate(basis(tau)):
+        D[j] = l_j(1.0)
+        C[j, :] = np.polyder(l_j)(tau)
+        B[j] = np.polyint(l_j)(1.0)
     return Collocation(scheme, degree, tau, C, D, B)
 
 
@@ -44,11 +43,11 @@ def lagrange(nodes: np.ndarray, tau: np.ndarray, derivative: bool = False) -> np
     (d + 1, n) of a :class:`Collocation` ``c``.
     """
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
-    return np.column_stack([(np.polyder(basis) if derivative else basis)(tau)
-                            for basis in _basis(np.asarray(nodes, dtype=float))])
+    return np.column_stack([(np.polyder(l_j) if derivative else l_j)(tau)
+                            for l_j in basis(np.asarray(nodes, dtype=float))])
 
 
-def _basis(nodes: np.ndarray) -> list[np.poly1d]:
+def basis(nodes: np.ndarray) -> list[np.poly1d]:
     """The Lagrange polynomials l_j of ``nodes`` (l_j(nodes[r]) = 1 if j == r else 0)."""
     out = []
     for j in range(nodes.size):

@@ -18,7 +18,7 @@ import casadi as ca
 import numpy as np
 
 from ..models.layout import Entry, Layout
-from .collocation import lagrange
+from .collocation import basis, lagrange
 
 NUDGE = 1e-9
 """A point is evaluated this fraction of its interval inside it [-]: a point on a node
@@ -104,16 +104,11 @@ def sampled(ocp, P_values: dict, degree: int, colloc_tau: np.ndarray, k: np.ndar
     return out
 
 
-def basis(colloc_tau: np.ndarray, tau) -> list:
+def basis_at(colloc_tau: np.ndarray, tau) -> list:
     """The Lagrange basis of the collocation points at a symbolic local time ``tau`` (for
     the re-integration's DAE), Horner's scheme on each basis polynomial's coefficients."""
-    nodes = np.asarray(colloc_tau, float)
     out = []
-    for j in range(nodes.size):
-        poly = np.poly1d([1.0])
-        for r in range(nodes.size):
-            if r != j:
-                poly *= np.poly1d([1.0, -nodes[r]]) / (nodes[j] - nodes[r])
+    for poly in basis(np.asarray(colloc_tau, float)):
         value = 0 * tau
         for c in poly.coeffs:
             value = value * tau + float(c)
