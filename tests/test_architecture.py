@@ -302,9 +302,9 @@ def test_every_manoeuvre_declares_its_speed_once_and_is_in_the_schema():
     largest wheel load are its own; the schema's manoeuvre types are exactly the registry's."""
     import typing
     from uturn_ocp import ocp
-    from uturn_ocp.config import schema
+    from uturn_ocp.config import manoeuvres, schema
     assert not hasattr(schema, "FREE_SPEED")
-    union = typing.get_args(typing.get_args(schema.AnyManoeuvre)[0])
+    union = typing.get_args(typing.get_args(manoeuvres.AnyManoeuvre)[0])
     tags = {typing.get_args(member)[1].tag for member in union}
     assert tags == set(ocp.MANOEUVRES)
     for name, kind in ocp.MANOEUVRES.items():

@@ -103,7 +103,7 @@ def point_mass_time(problem):
     ("road.inner_radius", 0.0, ["road.inner_radius", "> 0.5"]),
     ("manoeuvre.entry_speed", 0.0, ["manoeuvre.entry_speed", "> 0.5"]),
     ("manoeuvre.speed", 10.0, ["manoeuvre.speed", "unknown key"]),
-    ("manoeuvre.type", "slalom", ["manoeuvre.type", "'hairpin'", "'skidpad'"]),
+    ("manoeuvre.type", "figure_eight", ["manoeuvre.type", "'hairpin'", "'skidpad'"]),
     ("vehicle.powertrain", None, ["vehicle.powertrain", "required", "free speed"]),
 ])
 def test_bad_free_speed_input_is_one_line_naming_the_key(key, value, words):
