@@ -25,14 +25,12 @@ from ..models.blocks import G, downforce, drag
 from ..models.centre_line import CentreLine, check, load
 from ..models.layout import Entry, Layout
 from .base import Ocp, Start
-from .free_speed import (FreeGuess, FreeSpeed, _mu, _steady_state, slip_ratios,
+from .free_speed import (GUESS_GRIP, FreeGuess, FreeSpeed, _mu, _steady_state, slip_ratios,
                          start_controls)
 from .hairpin import entry_run
 
 GUESS_LATERAL = 0.8
 """Share of mu g the start's speed profile turns at [-]."""
-GUESS_GRIP = 0.7
-"""Share of mu g the start's speed profile brakes and accelerates at [-]."""
 GUESS_STEP = 0.05
 """Grid of the start's speed profile [m]."""
 
