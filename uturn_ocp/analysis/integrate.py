@@ -18,7 +18,6 @@ import numpy as np
 from ..config.errors import ArgumentError
 from ..models.base import VehicleModel
 from ..transcription import road_data
-from ..transcription.collocation import lagrange
 
 ABSTOL = 1e-10
 """IDAS absolute tolerance [SI units of each state]."""
@@ -185,12 +184,10 @@ def _sample_parameters(model: VehicleModel, p: np.ndarray, road_tau: tuple, road
     local time ``local`` from ``road_at`` (the integrator's own interpolation)."""
     rows = np.tile(np.asarray(p, float), (k.size, 1))
     road = [e for e in model.p if e.road is not None]
-    if road and road_tau:
-        weights = lagrange(np.asarray(road_tau), local)  # (n, d)
-        n_tau = len(road_tau)
-        for i, e in enumerate(road):
-            values = road_at[k][:, i * n_tau:(i + 1) * n_tau]
-            rows[:, model.p.index(e.name)] = np.einsum("nd,nd->n", weights, values)
+    n_tau = len(road_tau)
+    for i, e in enumerate(road if road_tau else ()):
+        rows[:, model.p.index(e.name)] = road_data.interpolated(
+            road_tau, road_at[:, i * n_tau:(i + 1) * n_tau], k, local)
     return rows
 
 

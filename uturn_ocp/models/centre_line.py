@@ -116,7 +116,7 @@ class CentreLine:
     def heading(self, s) -> np.ndarray:
         """The centre line's heading at s [rad]."""
         s = np.asarray(s, float)
-        theta = self.heading0 + np.r_[0.0, np.cumsum(self.kappa * np.diff(self.s))]
+        theta = self._vertices()[2]
         i = self._segment(s)
         return theta[i] + self.kappa[i] * (s - self.s[i])
 

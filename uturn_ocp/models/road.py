@@ -119,3 +119,40 @@ class RoadGeometry:
         if self.arc_angle <= 0:
             return 0 * s
         return np.clip(s - self.arc_start, 0.0, self.arc_length) / self.centre_radius
+
+
+class Straight:
+    """The shape of a straight road along x from the origin, in pieces between its ``ends``
+    (m; a subclass's field or property): the mesh puts nodes on them. What a straight track
+    (the lane change's lanes, the slalom's gates) shares; its lateral bounds are its own."""
+
+    @property
+    def pieces(self) -> list[tuple[float, float]]:
+        e = self.ends
+        return [(float(b - a), 0.0) for a, b in zip(e[:-1], e[1:])]
+
+    @property
+    def breaks(self) -> tuple[float, ...]:
+        return tuple(float(b) for b in self.ends[1:-1])
+
+    @staticmethod
+    def curved_spans() -> list:
+        return []
+
+    @property
+    def kappa(self) -> np.ndarray:
+        return np.zeros(len(self.ends) - 1)
+
+    @staticmethod
+    def curvature(s) -> np.ndarray:
+        return 0 * np.asarray(s, float)
+
+    @staticmethod
+    def heading(s) -> np.ndarray:
+        return 0 * np.asarray(s, float)
+
+    @staticmethod
+    def xy(s, n) -> tuple[np.ndarray, np.ndarray]:
+        s, n = np.broadcast_arrays(np.asarray(s, float), np.asarray(n, float))
+        return s.copy(), n.copy()
+

@@ -30,6 +30,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..config.schema import Problem
+from ..models.road import Straight
 from .base import Start
 from .free_speed import FreeGuess
 from .road_file import RoadFile
@@ -45,9 +46,10 @@ GATE = 1e-6
 
 
 @dataclass(frozen=True)
-class Lanes:
-    """The lane-change track as a road: a straight centre line along x (lane 1's) and the
-    lateral bounds of the CG, section by section: ``lower``/``upper`` (5,) [m] the lane edges
+class Lanes(Straight):
+    """The lane-change track as a road: a straight centre line along x (lane 1's), one piece
+    per section (nodes where the lanes change), and the lateral bounds of the CG, section by
+    section: ``lower``/``upper`` (5,) [m] the lane edges
     (n), ``footprint`` [m] half the car's width."""
 
     ends: np.ndarray
@@ -58,19 +60,6 @@ class Lanes:
     @property
     def length(self) -> float:
         return float(self.ends[-1])
-
-    @property
-    def pieces(self) -> list[tuple[float, float]]:
-        """One straight piece per section: the mesh puts nodes where the lanes change."""
-        return [(float(b - a), 0.0) for a, b in zip(self.ends[:-1], self.ends[1:])]
-
-    @property
-    def breaks(self) -> tuple[float, ...]:
-        return tuple(float(b) for b in self.ends[1:-1])
-
-    @staticmethod
-    def curved_spans() -> list:
-        return []
 
     def _section(self, s, gates: bool = False) -> np.ndarray:
         """The section of each distance: (end_i, end_i+1], the first includes 0. With
@@ -95,20 +84,6 @@ class Lanes:
         if quantity in ("left", "right"):
             return (left if quantity == "left" else right) - self.footprint
         raise KeyError(f"road quantity {quantity!r} is not one of curvature, left, right")
-
-    def xy(self, s, n) -> tuple[np.ndarray, np.ndarray]:
-        s, n = np.broadcast_arrays(np.asarray(s, float), np.asarray(n, float))
-        return s.copy(), n.copy()
-
-    def heading(self, s) -> np.ndarray:
-        return 0 * np.asarray(s, float)
-
-    def curvature(self, s) -> np.ndarray:
-        return 0 * np.asarray(s, float)
-
-    @property
-    def kappa(self) -> np.ndarray:
-        return np.zeros(len(LENGTHS))
 
     @property
     def n_max(self) -> float:

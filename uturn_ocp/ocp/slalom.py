@@ -21,6 +21,7 @@ import numpy as np
 
 from ..config.errors import ProblemError
 from ..config.schema import Problem
+from ..models.road import Straight
 from .free_speed import FreeSpeed
 from .lane_change import GATE, LaneChange
 
@@ -29,8 +30,9 @@ CONE_RADIUS = 0.15
 
 
 @dataclass(frozen=True)
-class Gates:
-    """A straight road of ``length`` [m] with the room for the CG, ``n_left``/``n_right`` [m],
+class Gates(Straight):
+    """A straight road of ``length`` [m], one piece between consecutive cones (nodes on the
+    cones), with the room for the CG, ``n_left``/``n_right`` [m],
     everywhere, and at the cones (``at`` [m]) the gates' bounds ``gate_left``/``gate_right``
     (the largest n, and -n, the CG may have there)."""
 
@@ -47,36 +49,8 @@ class Gates:
         return np.r_[0.0, self.at, self.length]
 
     @property
-    def pieces(self) -> list[tuple[float, float]]:
-        """One straight piece between consecutive cones: nodes on the cones."""
-        e = self.ends
-        return [(float(b - a), 0.0) for a, b in zip(e[:-1], e[1:])]
-
-    @property
-    def breaks(self) -> tuple[float, ...]:
-        return tuple(float(b) for b in self.at)
-
-    @staticmethod
-    def curved_spans() -> list:
-        return []
-
-    @property
-    def kappa(self) -> np.ndarray:
-        return np.zeros(len(self.pieces))
-
-    @property
     def n_max(self) -> float:
         return self.n_room
-
-    def curvature(self, s) -> np.ndarray:
-        return 0 * np.asarray(s, float)
-
-    def heading(self, s) -> np.ndarray:
-        return 0 * np.asarray(s, float)
-
-    def xy(self, s, n) -> tuple[np.ndarray, np.ndarray]:
-        s, n = np.broadcast_arrays(np.asarray(s, float), np.asarray(n, float))
-        return s.copy(), n.copy()
 
     def edges(self, s) -> tuple[np.ndarray, np.ndarray]:
         half = np.full(np.shape(s), self.width / 2)

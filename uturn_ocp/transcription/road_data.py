@@ -91,17 +91,19 @@ def between(data, ocp, degree: int, colloc_tau: np.ndarray, tau: float) -> dict:
             for i, e in enumerate(entries(ocp))}
 
 
+def interpolated(colloc_tau: np.ndarray, points: np.ndarray, k, tau) -> np.ndarray:
+    """(n,): values at the collocation points ``points`` (N, d), at local times ``tau`` (n,)
+    of intervals ``k`` (n,), on each interval's polynomial through its points."""
+    weights = lagrange(np.asarray(colloc_tau, float), np.asarray(tau, float))  # (n, d)
+    return np.einsum("nd,nd->n", weights, np.asarray(points, float)[np.asarray(k, int)])
+
+
 def sampled(ocp, P_values: dict, degree: int, colloc_tau: np.ndarray, k: np.ndarray,
             tau: np.ndarray) -> dict:
     """``{name: (n,)}``: every road entry at local times ``tau`` (n,) of intervals ``k`` (n,),
     from the numeric blocks in ``P_values`` (by name)."""
-    k = np.asarray(k, int)
-    weights = lagrange(np.asarray(colloc_tau, float), np.asarray(tau, float))  # (n, d)
-    out = {}
-    for e in entries(ocp):
-        points = np.asarray(P_values[block(e)], float).reshape(-1, degree)
-        out[e.name] = np.einsum("nd,nd->n", weights, points[k])
-    return out
+    return {e.name: interpolated(colloc_tau, np.asarray(P_values[block(e)], float).reshape(
+        -1, degree), k, tau) for e in entries(ocp)}
 
 
 def basis_at(colloc_tau: np.ndarray, tau) -> list:
