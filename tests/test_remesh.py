@@ -14,7 +14,10 @@ from uturn_ocp.transcription.remesh import move, quadrature_weights
 ROOT = Path(__file__).resolve().parents[1]
 HAIRPIN = uo.load_problem(ROOT / "problems" / "nvf_hairpin.yaml")
 FREE_PROBLEMS = ("nvf_hairpin", "fs_ev_hairpin", "nvf_min_hairpin", "nvf_skidpad",
-                 "nvf_acceleration")
+                 "nvf_acceleration", "nvf_lane_change")
+"""The bundled free-speed problems of the hairpin family and the lane change (the segment and
+the slalom, whose placement also refines on the defect, verify in test_road_file.py and
+test_slalom.py)."""
 
 
 def test_quadrature_weights_are_radaus_and_integrate_the_degree_they_should():
@@ -72,7 +75,7 @@ def test_every_bundled_free_speed_problem_verifies_on_its_default_mesh(name):
     results = uo.solve_models(problem)
     for model, r in results.items():
         assert r.success, (name, model, r.status)
-        assert r.refinement["kind"] == "placement" and r.refinement["converged"]
+        assert r.refinement["kind"].startswith("placement") and r.refinement["converged"]
         check = uo.verify(r, problem)
         assert check.passed, (name, model, check.reason)
 
@@ -97,3 +100,38 @@ def test_placing_a_coarse_mesh_brings_the_optimum_no_further_from_the_converged_
     fine = uo.solve_models(coarse, [model], intervals=160)[model]
     assert placed.intervals > first.intervals
     assert abs(placed.final_time - fine.final_time) <= abs(first.final_time - fine.final_time)
+
+
+@pytest.mark.slow
+def test_the_re_integration_drifts_on_the_weave_and_not_on_the_hairpin():
+    """mesh_check: the slalom's first four-wheel solve re-integrates centimetres off its path
+    (the yaw transients between the cones under-resolved on N = 40), the hairpin's
+    bicycle solve does not; the per-interval excess is interval_excess's."""
+    from uturn_ocp.analysis.verify import interval_excess, mesh_check
+    from uturn_ocp.workflows import result_of
+    slalom = uo.load_problem(ROOT / "problems" / "nvf_slalom.yaml")
+    for problem, model, drifting in ((slalom, "four_wheel_free", True),
+                                     (HAIRPIN, "bicycle_free", False)):
+        r = result_of(nlp.solve(problem, model))
+        excess, drifts = mesh_check(r, problem)
+        assert drifts is drifting, (model, uo.verify(r, problem).reason)
+        assert np.array_equal(excess, interval_excess(r, problem))
+        assert (uo.verify(r, problem).max_position_deviation > 0.01) is drifting
+
+
+def test_a_drifting_re_integration_turns_the_placement_into_a_refinement():
+    """Once ``check`` reports a drift, the placement splits on the collocation defect at
+    PLACE_DEFECT_TOL as well (kind 'placement+defect'); the defect is then measured."""
+    model = "bicycle_free"
+    first = nlp.solve(HAIRPIN, model, 20)
+    calm = refinement.place(HAIRPIN, model, first, max_iter=0,
+                            check=lambda s: (np.zeros(s.transcription.intervals), False))
+    assert calm.refinement["kind"] == "placement" and calm.refinement["tolerance"] is None
+    assert calm.refinement["steps"][0]["max_error"] == 0.0  # not measured
+    drifted = refinement.place(HAIRPIN, model, first, max_iter=1,
+                               check=lambda s: (np.zeros(s.transcription.intervals), True))
+    info = drifted.refinement
+    assert info["kind"] == "placement+defect"
+    assert info["tolerance"] == refinement.PLACE_DEFECT_TOL
+    assert info["steps"][0]["max_error"] > refinement.PLACE_DEFECT_TOL  # N = 20 is coarse
+    assert info["steps"][1]["intervals"] > 20  # split on the defect

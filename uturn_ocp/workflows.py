@@ -14,7 +14,7 @@ import numpy as np
 from . import config
 from .analysis import sensitivity
 from .analysis.results import Result, result_of
-from .analysis.verify import interval_excess, verify, verify_all
+from .analysis.verify import mesh_check, verify, verify_all
 from .config.schema import Problem
 from . import ocp
 from .models import registry
@@ -120,7 +120,7 @@ def _solve_model(problem: Problem, model: str, starts: int, intervals: int | Non
         solution = refinement.refine(problem, model, first=solution, starts=starts)
     elif places_mesh(problem) and solution.success:
         solution = refinement.place(problem, model, first=solution, starts=starts,
-                                    check=lambda s: interval_excess(result_of(s), problem))
+                                    check=lambda s: mesh_check(result_of(s), problem))
     result = result_of(solution)
     if sensitivities:
         result.sensitivities = sensitivity.of(solution)

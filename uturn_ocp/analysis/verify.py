@@ -137,6 +137,17 @@ def interval_excess(result: Result, problem: Problem, substeps: int = SUBSTEPS) 
     ``CONSTRAINT_TOL`` fails the check there; 0 where every limit is kept; inf in the
     interval where IDAS failed, the ones after it unchecked, 0): the true dynamics' view of
     where the mesh needs refining (``solve.refinement.place``)."""
+    return mesh_check(result, problem, substeps=substeps)[0]
+
+
+def mesh_check(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
+               heading_tol: float = HEADING_TOL,
+               substeps: int = SUBSTEPS) -> tuple[np.ndarray, bool]:
+    """What one re-integration of ``result`` says of its mesh, for the free-speed mesh
+    placement (``solve.refinement.place``): (the per-interval limit excess of
+    :func:`interval_excess`, whether the re-integrated path drifts from the collocated one by
+    more than ``position_tol`` [m] or ``heading_tol`` [rad] at a node, as :func:`verify`
+    would fail it; True too where IDAS failed)."""
     run = _run(result, problem, substeps)
     if run is None:
         raise ArgumentError("result", result.status, "must hold a solution to re-integrate")
@@ -145,10 +156,14 @@ def interval_excess(result: Result, problem: Problem, substeps: int = SUBSTEPS) 
     checked = sim.interval >= 0
     if not sim.success:
         out[min(int(sim.interval.max()) + 1, tr.intervals - 1)] = np.inf
+        return out, True
     for _, excess, scale, _ in _excesses(model, sim, values):
         worst = np.max(excess / np.where(scale > 0, scale, 1.0), axis=1)
         np.maximum.at(out, sim.interval[checked], np.maximum(worst[checked], 0.0))
-    return out
+    position, heading, chi_error, _ = _deviations(result, problem, run)
+    drifts = bool(position.max() > position_tol or heading > heading_tol
+                  or abs(chi_error) > heading_tol)
+    return out, drifts
 
 
 def limit_units(model: VehicleModel) -> dict:
@@ -215,28 +230,11 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
                             f"no solution to re-integrate (solver status {result.status})",
                             **tols)
     tr, model, values, sim, t_mesh, t_nodes = run
-    traj, variable = result.trajectory, tr.ocp.horizon.variable
+    variable = tr.ocp.horizon.variable
     if not sim.success:
         return Verification(result.model, "failed", f"re-integration failed: {sim.message}"
                             + _fold_hint(model), grid_points=sim.t.size, **tols)
-    # every node is a grid point of its interval (to GRID_TOL): find the nearest by time
-    idx = np.clip(np.searchsorted(sim.t, t_nodes), 1, sim.t.size - 1)
-    idx = np.where(np.abs(sim.t[idx - 1] - t_nodes) <= np.abs(sim.t[idx] - t_nodes), idx - 1, idx)
-    assert np.allclose(sim.t[idx], t_nodes, rtol=0, atol=2 * GRID_TOL * max(1.0, t_mesh[-1]))
-    time_gap = math.nan
-    if variable == "s":  # road coordinates: positions on the road, heading relative to it
-        road = tr.ocp.manoeuvre.road(problem)
-        x_sim, y_sim = road.xy(sim["s"][idx], sim["n"][idx])
-        x_col, y_col = road.xy(traj["s"], traj["n"])
-        position = np.hypot(x_sim - x_col, y_sim - y_col)
-        heading = float(np.max(np.abs(sim["xi"][idx] - traj["xi"])))
-        chi_error = 0.0  # no course-angle target: the exit state is free
-        time_gap = float(np.max(np.abs(sim["t"][idx] - traj["t"])))
-    else:
-        gap = {name: sim[name][idx] - traj[name] for name in ("x", "y", "psi")}
-        position = np.hypot(gap["x"], gap["y"])
-        heading = float(np.max(np.abs(gap["psi"])))
-        chi_error = float(sim.course_angle[-1] - result.heading_change)
+    position, heading, chi_error, time_gap = _deviations(result, problem, run)
     worst = int(np.argmax(position))
 
     excess = limit_excess(model, sim, values)
@@ -288,6 +286,31 @@ def _run(result: Result, problem: Problem, substeps: int):
     sim = simulate(model, p, t_mesh, {name: mesh[name] for name in model.u.names}, x0,
                    substeps=substeps, extra=s_nodes[k_nodes >= 0], road=road_values(tr, P))
     return tr, model, values, sim, t_mesh, t_nodes
+
+
+def _deviations(result: Result, problem: Problem, run) -> tuple[np.ndarray, float, float,
+                                                                 float]:
+    """(position deviation at every sample node [m], largest heading deviation [rad], final
+    course-angle error [rad], largest time deviation [s] on a road, else nan) of the
+    re-integration ``run`` (of :func:`_run`, a successful one) from the collocated
+    trajectory."""
+    tr, _, _, sim, t_mesh, t_nodes = run
+    traj = result.trajectory
+    # every node is a grid point of its interval (to GRID_TOL): find the nearest by time
+    idx = np.clip(np.searchsorted(sim.t, t_nodes), 1, sim.t.size - 1)
+    idx = np.where(np.abs(sim.t[idx - 1] - t_nodes) <= np.abs(sim.t[idx] - t_nodes), idx - 1, idx)
+    assert np.allclose(sim.t[idx], t_nodes, rtol=0, atol=2 * GRID_TOL * max(1.0, t_mesh[-1]))
+    if tr.ocp.horizon.variable == "s":  # road coordinates: positions on the road, heading
+        road = tr.ocp.manoeuvre.road(problem)  # relative to it
+        x_sim, y_sim = road.xy(sim["s"][idx], sim["n"][idx])
+        x_col, y_col = road.xy(traj["s"], traj["n"])
+        return (np.hypot(x_sim - x_col, y_sim - y_col),
+                float(np.max(np.abs(sim["xi"][idx] - traj["xi"]))),
+                0.0,  # no course-angle target: the exit state is free
+                float(np.max(np.abs(sim["t"][idx] - traj["t"]))))
+    gap = {name: sim[name][idx] - traj[name] for name in ("x", "y", "psi")}
+    return (np.hypot(gap["x"], gap["y"]), float(np.max(np.abs(gap["psi"]))),
+            float(sim.course_angle[-1] - result.heading_change), math.nan)
 
 
 def _locate(t: np.ndarray, t_mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -56,6 +56,6 @@ transcription:
   scheme: radau
   degree: 4                  # collocation points per interval
   intervals: 40              # N (nodes where the curvature jumps, the corners twice as dense)
-  refine: true               # three corners in 70 m: the mesh placed on the path limits alone
-  refine_tol: 1.0e-3         # keeps the limits but not the dynamics (--verify fails by 2-13 cm);
-                             # refining on the collocation defect to 1e-3 as well passes it
+                             # three corners in 70 m: the first solve's re-integration drifts
+                             # 2-13 cm, so the default mesh placement splits on the collocation
+                             # defect (to 1e-3) as well as on the path limits

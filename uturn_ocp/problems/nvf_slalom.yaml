@@ -59,6 +59,6 @@ transcription:
   scheme: radau
   degree: 4                  # collocation points per interval
   intervals: 40              # N (nodes on the cones)
-  refine: true               # the weave: the mesh placed on the path limits alone keeps the
-  refine_tol: 1.0e-3         # limits but not the four-wheel car's dynamics (--verify failed by
-                             # 18 cm); refining on the collocation defect to 1e-3 passes it
+                             # the weave: the first solve's re-integration drifts (18 cm, the
+                             # four-wheel car), so the default mesh placement splits on the
+                             # collocation defect (to 1e-3) as well as on the path limits

@@ -151,11 +151,14 @@ def extras_table(results: dict) -> str:
             steps = " -> ".join(f"{st['intervals']}" for st in f["steps"])
             last = f["steps"][-1]
             iterations = " + ".join(f"{st['iterations']}" for st in f["steps"])
-            if f.get("kind") == "placement":
-                head = (f"{name}: mesh placed on the path limits "
-                        f"({'kept' if f['converged'] else 'NOT kept'} between the points to "
-                        f"{f['limit_tolerance']:.0e}): ")
-                defect = ""
+            if f.get("kind", "").startswith("placement"):
+                dynamics = f["tolerance"] is not None  # the re-integration drifted
+                head = (f"{name}: mesh placed on the path limits"
+                        + (f" and, as the re-integration drifted, on the defect (tol "
+                           f"{f['tolerance']:.0e})" if dynamics else "")
+                        + f" ({'kept' if f['converged'] else 'NOT kept'} between the points "
+                        f"to {f['limit_tolerance']:.0e}): ")
+                defect = f"max defect {last['max_error']:.2e}, " if dynamics else ""
             else:
                 head = (f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
                         f" (tol {f['tolerance']:.1e}, limits {f['limit_tolerance']:.0e}): ")

@@ -71,7 +71,7 @@ OPTION_SETS = {
              "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6},
     # a start that already has the wanted structure: a small first barrier and almost no push
     # away from the bounds, so IPOPT stays in the start's basin instead of first moving the
-    # point into the interior and forgetting its exit (docs/validation.md §5)
+    # point into the interior and forgetting its exit (docs/validation.md §4.1)
     "guided": {**LIGHT_MUMPS, "mu_init": 1e-3, "bound_push": 1e-6, "bound_frac": 1e-6},
     # the last resort for a point that failed cold: another barrier strategy, more room from
     # the bounds, and MUMPS with its default scaling (different linear algebra)
@@ -87,10 +87,21 @@ baseline in the same run (every free-speed problem, cold, N = 40, both models): 
 times to 1e-7 and iterations (one 91 instead of 92), the solves 10-16 % faster; on the U-turn
 no scaling made one solve 30 times slower per iteration (LIGHT_MUMPS)."""
 
+FREE_SPEED = {"cold": {**FREE_SPEED_MUMPS, "mu_strategy": "adaptive"},
+              "warm": FREE_SPEED_MUMPS, "guided": FREE_SPEED_MUMPS}
+"""What a free-speed model's option sets add (none to the fallback): FREE_SPEED_MUMPS, and
+for its cold solves IPOPT's adaptive barrier (its quality-function rule, with the default
+globalisation) instead of the monotone Fiacco-McCormick decrease, whose last superlinear step
+(mu 2e-6 to 2.5e-9) lands far from the central path on these NLPs with thousands of
+inequalities and then creeps, regularising the Hessian at most steps. Measured on every
+bundled free-speed problem, both models, cold at N = 40 and 160 (32 solves per N, the same
+optima to 5e-6): 881 against 1358 iterations at N = 40, 1341 against 1840 at N = 160, 25 %
+less CPU time (docs/hairpin.md §5.1)."""
+
 
 def ipopt_options(settings, kind: str = "cold", speed: str = "constant") -> dict:
     """CasADi nlpsol options: the problem's ``solver`` settings plus ``OPTION_SETS[kind]``
-    (with FREE_SPEED_MUMPS for a free-speed model, ``speed`` free, except in the fallback);
+    (with ``FREE_SPEED[kind]`` for a free-speed model, ``speed`` free);
     the problem's ``solver.ipopt`` entries win over all."""
     opts = {"ipopt.max_iter": settings.max_iter, "ipopt.tol": settings.tol,
             "ipopt.max_wall_time": settings.max_wall_time,
@@ -99,8 +110,8 @@ def ipopt_options(settings, kind: str = "cold", speed: str = "constant") -> dict
     if kind == "fallback":
         opts["ipopt.max_iter"] = 3 * settings.max_iter
     opts.update({f"ipopt.{k}": v for k, v in OPTION_SETS[kind].items()})
-    if speed == "free" and kind != "fallback":
-        opts.update({f"ipopt.{k}": v for k, v in FREE_SPEED_MUMPS.items()})
+    if speed == "free":
+        opts.update({f"ipopt.{k}": v for k, v in FREE_SPEED.get(kind, {}).items()})
     opts.update({f"ipopt.{k}": v for k, v in settings.ipopt.items()})
     return opts
 

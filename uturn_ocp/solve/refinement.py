@@ -39,6 +39,10 @@ PLACE_STEPS = 16
 """Largest number of re-meshes of :func:`place` [-]."""
 PLACE_PIECES = 8
 """Most pieces :func:`place` cuts an interval into at once [-]."""
+PLACE_DEFECT_TOL = 1e-3
+"""The collocation-defect tolerance :func:`place` takes on once the re-integration drifts from
+the collocated path (``check``), in units of the state scales [-]: the level at which the
+bundled several-corner roads re-integrate within 1 cm (docs/hairpin.md §6)."""
 PLACE_GROWTH = 4
 """Largest placed mesh, in multiples of the first one's intervals [-]: where the limits are
 exceeded by a drift of the whole re-integrated trajectory, not inside single intervals,
@@ -117,14 +121,17 @@ def refine(problem: Problem, model: str, tol: float | None = None,
 
 def place(problem: Problem, model: str, first: Solution, max_iter: int = PLACE_STEPS,
           starts: int = DEFAULT_STARTS, check: Callable | None = None) -> Solution:
-    """``first`` on a mesh that keeps the path limits between the collocation points: the
-    intervals whose limits are exceeded there by more than ``LIMIT_TOL`` are split (up to
-    ``PLACE_PIECES`` pieces each) and the problem re-solved warm, at most ``max_iter``
-    times (the loop of :func:`refine` on the limit excess alone; the collocation defect is
-    not a criterion). ``check(solution) -> (N,)``: a further excess per interval in the same
-    units, e.g. the re-integration's (``analysis.verify.interval_excess``), so that the
-    true dynamics keep the limits too, not only the collocation polynomial; it is asked once
-    the polynomial keeps them."""
+    """``first`` on a mesh that keeps the path limits between the collocation points and
+    whose re-integration stays on the collocated path: the intervals whose limits are
+    exceeded there by more than ``LIMIT_TOL`` are split (up to ``PLACE_PIECES`` pieces each)
+    and the problem re-solved warm, at most ``max_iter`` times (the loop of :func:`refine`).
+    ``check(solution) -> (excess (N,), drifts)``: the re-integration's view
+    (``analysis.verify.mesh_check``), asked of the first solution and then once the
+    polynomial keeps the limits: a further excess per interval in the same units, so that
+    the true dynamics keep the limits too, and whether the re-integrated path drifts from
+    the collocated one. From the first drift on, the loop is :func:`refine`'s, the
+    collocation defect a criterion at ``PLACE_DEFECT_TOL`` (a road of several corners or a
+    weave, whose yaw transients the limits alone do not resolve)."""
     if not first.success:
         return first
     return _loop(problem, model, math.inf, max_iter, None, first, starts,
@@ -154,8 +161,13 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
         errors = error_estimate(tr, result.w, result.P) if math.isfinite(tol) else \
             np.zeros(tr.intervals)
         excess = limit_excess(tr, result.w, result.P)
-        if check is not None and excess.max() <= LIMIT_TOL:  # the costlier check last
-            excess = np.maximum(excess, check(result))
+        if check is not None and (iteration == 0 or excess.max() <= LIMIT_TOL):
+            found, drifts = check(result)
+            excess = np.maximum(excess, found)
+            if drifts and not math.isfinite(tol):  # the dynamics too, from now on, as
+                tol, max_pieces = PLACE_DEFECT_TOL, 4  # refine does
+                kind = "placement+defect"
+                errors = error_estimate(tr, result.w, result.P)
         history.append(RefineStep(N, float(errors.max()), float(excess.max()),
                                   result.final_time,
                                   result.metrics().get("effective_radius", math.nan),

@@ -3,7 +3,7 @@ several start points to keep the best optimum.
 
 The minimum-time U-turn has distinct local optima that differ in the exit: a gentle exit
 (monotone course angle) and a countersteer exit (the course overshoots the exit heading and a
-countersteer brings it back), and either can be the faster one (docs/validation.md §5).
+countersteer brings it back), and either can be the faster one (docs/validation.md §4.1).
 :func:`solve_starts` solves the same NLP from the first K of :data:`STARTS`, keeps the lowest
 objective and reports what each start found, the spread of T and R_eff, how many distinct
 optima there were and whether the starts agreed. The default strategy is its first
