@@ -8,53 +8,11 @@ the stated type and range; anything else is a one-line error naming the key.
 """
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-from typing import Any
-
-from .errors import ProblemError
-
-
-@dataclass(frozen=True)
-class Option:
-    """An allowed IPOPT option: ``kind`` real/int/choice, its range or choices, and what it
-    does."""
-
-    kind: str
-    low: float = -math.inf
-    high: float = math.inf
-    choices: tuple = ()
-    doc: str = ""
-
-    def allowed(self) -> str:
-        if self.kind == "choice":
-            return "one of " + ", ".join(repr(c) for c in self.choices)
-        kind = "an integer" if self.kind == "int" else "a number"
-        return f"{kind} in [{self.low:g}, {self.high:g}]"
-
-    def accepts(self, value: Any) -> bool:
-        if self.kind == "choice":
-            return isinstance(value, str) and value in self.choices
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return False
-        if self.kind == "int" and not isinstance(value, int):
-            return False
-        return math.isfinite(value) and self.low <= value <= self.high
-
-
-def _real(low: float, high: float, doc: str) -> Option:
-    return Option("real", low, high, doc=doc)
-
-
-def _int(low: int, high: int, doc: str) -> Option:
-    return Option("int", low, high, doc=doc)
-
-
-def _choice(doc: str, *choices: str) -> Option:
-    return Option("choice", choices=choices, doc=doc)
-
-
-_YES_NO = ("yes", "no")
+from .options import YES_NO as _YES_NO
+from .options import check as _check
+from .options import choice as _choice
+from .options import integer as _int
+from .options import real as _real
 
 ALLOWED = {
     # termination
@@ -150,18 +108,5 @@ ACTS_ON_THE_MACHINE = {
 
 def check(options: dict, path: str = "solver.ipopt") -> None:
     """A ProblemError naming ``path.<name>`` for the first option that is not allowed or
-    whose value is out of its type or range."""
-    for name, value in options.items():
-        key = f"{path}.{name}"
-        if name in ACTS_ON_THE_MACHINE:
-            raise ProblemError(key, value, f"is not allowed in a problem file (it "
-                               f"{ACTS_ON_THE_MACHINE[name]}); allowed options are listed in "
-                               "docs/input.md")
-        option = ALLOWED.get(name)
-        if option is None:
-            raise ProblemError(key, value, "is not an allowed IPOPT option; allowed: "
-                               + ", ".join(sorted(ALLOWED)))
-        if not option.accepts(value):
-            hint = "; YAML reads an unquoted yes/no as true/false: quote it ('yes')" \
-                if isinstance(value, bool) and option.kind == "choice" else ""
-            raise ProblemError(key, value, f"must be {option.allowed()} ({option.doc}){hint}")
+    whose value is out of its type or range (``config.options.check``)."""
+    _check(options, path, ALLOWED, ACTS_ON_THE_MACHINE, "IPOPT")

@@ -10,7 +10,7 @@ from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
-from . import ipopt
+from . import fatrop, ipopt
 from .errors import NO_VALUE, ProblemError
 from .schema import Problem, _bare, _is_union
 
@@ -22,10 +22,28 @@ def parse(data: Any, source: str = "<problem>") -> Problem:
     except ValidationError as exc:
         raise _from_pydantic(exc.errors(), source) from None
     try:
-        ipopt.check(problem.solver.ipopt)
+        check_solver_options(problem.solver)
     except ProblemError as exc:
         raise exc.with_source(source) from None
     return problem
+
+
+ALLOW_LISTS = {"ipopt": ipopt.check, "fatrop": fatrop.check}
+"""Each ``solver.backend`` and the check of its own options, ``solver.<backend>``."""
+
+
+def check_solver_options(solver) -> None:
+    """The options of the chosen backend against its allow-list; options given for another
+    backend are refused (they would be silently unused)."""
+    for name, check in ALLOW_LISTS.items():
+        given = getattr(solver, name)
+        if name == solver.backend:
+            check(given)
+        elif given:
+            raise ProblemError(f"solver.{name}", given,
+                               f"is read only with solver.backend: {name}, and solver.backend "
+                               f"is {solver.backend!r}; remove solver.{name} or set "
+                               f"solver.backend: {name}")
 
 
 def require_mapping(data: Any, source: str) -> dict:

@@ -271,24 +271,35 @@ class Transcription(_Frozen):
 
 
 class Solver(_Frozen):
+    backend: Literal["ipopt", "fatrop"] = Field(
+        default="ipopt",
+        description="the NLP solver [-]: ipopt (the default), or fatrop, opt-in: it solves "
+        "the same NLP in stage order (transcription.stages), faster on the U-turn at N = 40 "
+        "but not robust on every mesh and free-speed problem (docs/performance.md); each "
+        "takes its own options, solver.ipopt or solver.fatrop")
     max_iter: Annotated[int, Field(ge=1, le=100_000)] = Field(
-        default=3000, description="IPOPT iteration limit per attempt [-]")
+        default=3000, description="iteration limit per attempt [-]")
     tol: Annotated[float, Field(gt=0, lt=1)] = Field(
         default=1e-10,
-        description="IPOPT tol [-]; R_eff is a flat direction of the time objective: it is "
-        "good to about 1e-6 relative at tol 1e-8 and to about 1e-8 at 1e-10",
+        description="convergence tolerance [-]; R_eff is a flat direction of the time "
+        "objective: it is good to about 1e-6 relative at tol 1e-8 and to about 1e-8 at 1e-10",
     )
     max_wall_time: Annotated[float, Field(ge=1, le=86_400)] = Field(
         default=60.0,
         description="wall-time limit of one IPOPT attempt [s]; hitting it is the status "
-        "Maximum_WallTime_Exceeded, not a crash",
+        "Maximum_WallTime_Exceeded, not a crash; fatrop has no wall-time limit (an attempt "
+        "ends at solver.max_iter), so with fatrop it only bounds the estimated build time",
     )
     print_level: Annotated[int, Field(ge=0, le=12)] = 0
-    # any value here: config.ipopt.check says why an option or its value is refused
+    # any value here: config.ipopt.check / config.fatrop.check say why an option is refused
     ipopt: dict[str, Any] = Field(
         default_factory=dict,
-        description="further IPOPT options: only the algorithmic ones of config.ipopt.ALLOWED "
-        "(docs/input.md), each typed and bounded")
+        description="further IPOPT options (solver.backend ipopt): only the algorithmic ones "
+        "of config.ipopt.ALLOWED (docs/input.md), each typed and bounded")
+    fatrop: dict[str, Any] = Field(
+        default_factory=dict,
+        description="further fatrop options (solver.backend fatrop): only the algorithmic "
+        "ones of config.fatrop.ALLOWED (docs/input.md), each typed and bounded")
 
 
 class Problem(_Frozen):

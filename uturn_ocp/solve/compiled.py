@@ -17,6 +17,10 @@ compiles any of them ahead of time. Without a C
 compiler, without the memory gcc needs, or when anything fails, the solve uses the in-memory
 build and a :class:`CompiledCacheWarning` says why; it never fails because of the cache.
 
+The cache holds IPOPT solvers only (the default backend): with another ``solver.backend``
+(fatrop) the solver is built in memory and a :class:`CompiledCacheWarning` says so
+(:func:`not_for`).
+
 The file name is a digest of the NLP structure, its equations and bounds
 (``Transcription.fingerprint``), the uturn_ocp and CasADi versions and the compiler flags, so
 a change of any of them compiles anew. The library is only ever written by this module, into
@@ -81,6 +85,11 @@ class CompiledCacheWarning(RuntimeWarning):
 def enabled() -> bool:
     """Whether the environment enables the compiled cache (:data:`ENV`)."""
     return os.environ.get(ENV, "").strip().lower() in ("1", "yes", "true", "on")
+
+
+def not_for(backend: str) -> None:
+    """Warn that the cache does not hold solvers of ``backend`` (built in memory instead)."""
+    _warn(f"it holds IPOPT solvers only, not {backend}'s")
 
 
 def cache_dir() -> Path:

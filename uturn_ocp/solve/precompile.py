@@ -31,9 +31,9 @@ def precompile(problem, models=PAIR, intervals=(None,), announce: bool = True) -
             path = compiled.library_path(structure, tr)
             reason = None
             if not path.is_file():
-                solver = nlp.ipopt_solver(structure, {"print_time": False,
-                                                      "ipopt.print_level": 0,
-                                                      "ipopt.sb": "yes"})
+                solver = nlp.in_memory(structure, {"print_time": False,
+                                                   "ipopt.print_level": 0,
+                                                   "ipopt.sb": "yes"}, "ipopt")
                 reason = compiled.compile_solver(solver, path,
                                                  nlp.MEMORY_SHARE * nlp.available_memory(),
                                                  announce)
