@@ -20,6 +20,7 @@ import numpy as np
 import uturn_ocp as uo
 from uturn_ocp.models import registry
 from uturn_ocp.solve import nlp
+from uturn_ocp.solve.backends.ipopt import ipopt_options
 from uturn_ocp.transcription import Structure
 
 
@@ -67,7 +68,7 @@ def symbolic(problem, model: str, kind: str = "cold"):
     a fresh transcription and nlpsol)."""
     began = time.perf_counter()
     tr = Structure.of(problem, model).build()  # its own, not the tool's cached one
-    options = nlp.ipopt_options(problem.solver, kind, registry.info(model).speed)
+    options = ipopt_options(problem.solver, kind, registry.info(model).speed)
     solver = ca.nlpsol(f"symbolic_{model}", "ipopt", tr.nlp, options)
     return tr, solver, time.perf_counter() - began
 

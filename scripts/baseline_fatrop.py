@@ -38,13 +38,14 @@ import yaml  # noqa: E402
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.models import registry  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
+from uturn_ocp.solve.backends.ipopt import ipopt_options  # noqa: E402
 from uturn_ocp.transcription.stages import stage_layout  # noqa: E402
 
 
 def stagewise_ipopt(tr, problem, model: str):
     """IPOPT (the cold option set) on the stage layout of ``tr``, and the layout."""
     layout = stage_layout(tr)
-    options = nlp.ipopt_options(problem.solver, "cold", registry.info(model).speed)
+    options = ipopt_options(problem.solver, "cold", registry.info(model).speed)
     return ca.nlpsol("stagewise", "ipopt", layout.nlp, options), layout
 
 

@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 import rockit  # noqa: E402
 
 from uturn_ocp.models import TyreModel, registry  # noqa: E402
-from uturn_ocp.solve.nlp import LIGHT_MUMPS  # noqa: E402
+from uturn_ocp.solve.backends.ipopt import LIGHT_MUMPS  # noqa: E402
 from uturn_ocp.transcription.collocation import coefficients  # noqa: E402
 
 from _baselines import main, limits, radius, reference  # noqa: E402

@@ -29,6 +29,10 @@ def file_with(t: Path, old: str, new: str) -> Path:
 def setting(key, value, problem=None):
     return lambda t: ["solve", *([problem] if problem else []), "--set", f"{key}={value}"]
 
+
+def on_fatrop(assignment):
+    return lambda t: ["solve", "--set", "solver.backend=fatrop", "--set", assignment]
+
 CASES = [
     ("workers-beyond-the-cap",
      lambda t: ["sweep", "--param", "vehicle.mass=300:500:3", "--workers", 1000, "--out",
@@ -80,6 +84,21 @@ CASES = [
      ["solver.ipopt.mehrotra_algorithm", "'yes', 'no'", "quote it"], []),
     ("ipopt-list-value", setting("solver.ipopt", "{max_soc: [1]}"),
      ["solver.ipopt.max_soc", "an integer in [0, 100]"], []),
+    # the NLP backend and its own allow-list (solve.backends, config.fatrop)
+    ("unknown-backend", setting("solver.backend", "knitro"),
+     ["solver.backend", "knitro", "'ipopt'", "'fatrop'"], []),
+    ("fatrop-unknown-option", on_fatrop("solver.fatrop={bogus_option: 1}"),
+     ["solver.fatrop.bogus_option", "not an allowed fatrop option", "mu_init"], []),
+    ("fatrop-ipopt-only-option", on_fatrop("solver.fatrop={mu_strategy: adaptive}"),
+     ["solver.fatrop.mu_strategy", "not an allowed fatrop option"], []),
+    ("fatrop-negative-mu-init", on_fatrop("solver.fatrop={mu_init: -1}"),
+     ["solver.fatrop.mu_init", "a number in [1e-20, 1000]"], []),
+    ("fatrop-fractional-iterations", on_fatrop("solver.fatrop={max_iter: 2.5}"),
+     ["solver.fatrop.max_iter", "an integer"], []),
+    ("fatrop-options-with-ipopt", setting("solver.fatrop", "{mu_init: 0.1}"),
+     ["solver.fatrop", "read only with solver.backend: fatrop", "'ipopt'"], []),
+    ("ipopt-options-with-fatrop", on_fatrop("solver.ipopt={mu_init: 0.1}"),
+     ["solver.ipopt", "read only with solver.backend: ipopt", "'fatrop'"], []),
 ]
 
 

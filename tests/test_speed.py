@@ -12,6 +12,7 @@ import pytest
 
 import uturn_ocp as uo
 from uturn_ocp.solve import compiled, nlp, precompile
+from uturn_ocp.solve.backends.ipopt import ipopt_options
 from uturn_ocp.transcription import Structure, derivatives
 
 from helpers import bundled
@@ -186,7 +187,7 @@ def test_the_assembled_solver_reaches_the_symbolic_solvers_point(name, model):
     symbolic derivatives, to the same point (1e-10), from the default start, N = 40."""
     problem = uo.load_problem(bundled(name))
     tr = Structure.of(problem, model).build()
-    options = nlp.ipopt_options(problem.solver, "cold", "free" if "free" in model else "constant")
+    options = ipopt_options(problem.solver, "cold", "free" if "free" in model else "constant")
     plain = ca.nlpsol("plain", "ipopt", tr.nlp, options)
     assembled_nlp, functions = derivatives.for_ipopt(tr)
     assembled = ca.nlpsol("assembled", "ipopt", assembled_nlp, {**options, **functions})

@@ -52,11 +52,12 @@ def _warm(warm_start: Result | None) -> dict | None:
 def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
           warm_start: Result | None = None, kind: str | None = None,
           fractions: np.ndarray | None = None, start: Start | None = None) -> Result:
-    """Tightest U-turn of ``model`` for ``problem``: one IPOPT attempt (``solve.nlp.solve``).
+    """Tightest U-turn of ``model`` for ``problem``: one attempt of the NLP solver
+    (``solver.backend``; ``solve.nlp.solve``).
 
     ``warm_start``: a solved Result of the same structure to start from (primal and dual);
-    ``kind``: the IPOPT option set, by default 'warm' with a usable warm start and 'cold'
-    without one; ``fractions``: interval lengths as fractions of T (None: the graded default
+    ``kind``: the solver's option set (``solve.backends.KINDS``), by default 'warm' with a
+    usable warm start and 'cold' without one; ``fractions``: interval lengths as fractions of T (None: the graded default
     mesh); ``start``: a start point (``ocp.Start``) instead of the default circle.
     """
     warm = warm_start.warm if warm_start is not None else None

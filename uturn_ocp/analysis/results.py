@@ -40,7 +40,7 @@ class Result:
     build_time: float
     solve_time: float
     heading_change: float              # the course-angle change the turn had to reach [rad]
-    attempts: tuple = ("cold",)        # IPOPT option sets tried, in order (solve.OPTION_SETS)
+    attempts: tuple = ("cold",)        # option sets tried, in order (solve.backends.KINDS)
     trajectory: dict = field(default_factory=dict, repr=False)
     mesh: dict = field(default_factory=dict, repr=False)  # t (N+1,) [s], each control (N,)
     warm: dict = field(default_factory=dict, repr=False)  # primal/dual for warm starts

@@ -1,5 +1,5 @@
-"""Strategies above the single solve: retries with other IPOPT option sets, and solving from
-several start points to keep the best optimum.
+"""Strategies above the single solve: retries with other option sets of the NLP solver, and
+solving from several start points to keep the best optimum.
 
 The minimum-time U-turn has distinct local optima that differ in the exit: a gentle exit
 (monotone course angle) and a countersteer exit (the course overshoots the exit heading and a

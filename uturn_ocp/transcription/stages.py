@@ -131,9 +131,8 @@ def _local(expr: ca.SX, w: ca.SX, allowed: np.ndarray, values: ca.SX, what: str)
 
 def stage_layout(tr: Transcription) -> Stages:
     """``tr``'s NLP in stage order (the module docstring)."""
-    idx, ocp, m = tr.index, tr.ocp, tr.model
-    N, d = tr.intervals, tr.method.degree
-    nx, nk = m.x.size, tr.row_counts["interval"]
+    idx, ocp, N = tr.index, tr.ocp, tr.intervals
+    nx, nk = tr.model.x.size, tr.row_counts["interval"]
     w, P, g = tr.nlp["x"], tr.nlp["p"], tr.nlp["g"]
     shared = shared_indices(tr)
     n_T = 1 if ocp.horizon.free else 0
@@ -181,7 +180,7 @@ def stage_layout(tr: Transcription) -> Stages:
         if k == 0:
             n += at_node(0, initial, "initial rows")
         ng.append(n)
-    ng.append(at_node(N, terminal, "terminal rows") + at_node(N, nodes[N], f"node rows at {N}"))
+    ng.append(at_node(N, terminal, "terminal rows") + at_node(N, nodes[N], f"node rows at node {N}"))
     mayer = _local(tr.mayer, w, shared, S[N], "objective")
     f = mayer + ocp.control_weight * effort if ocp.control_weight else mayer
     where_, rows_ = np.concatenate(where).astype(int), np.concatenate(rows).astype(int)
