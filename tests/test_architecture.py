@@ -314,3 +314,84 @@ def test_every_manoeuvre_declares_its_speed_once_and_is_in_the_schema():
                        "metrics", "metric_weights"):
             assert callable(getattr(kind, method, None)), (name, method)
 
+
+
+# --- tyre laws: one file and one registry entry each --------------------------------------------
+
+def _schema_types(section: str) -> set[str]:
+    """The ``type`` literals of the schema's union at ``tyre.<section>``."""
+    import typing
+    from uturn_ocp.config.schema import Tyre
+    union = Tyre.model_fields[section].annotation
+    return {typing.get_args(member.model_fields["type"].annotation)[0]
+            for member in typing.get_args(union)}
+
+
+def _symbols(entries) -> dict:
+    layout = Layout(tuple(entries))
+    return layout.symbols("p")
+
+
+def test_every_tyre_law_keeps_its_contract_and_is_in_the_schema():
+    """Each registered grip curve, lateral force law and combined-slip model is a hashable
+    law object of its kind under its own YAML name, declares its parameters with their YAML
+    sources and gives the behaviour the models call (symbolically); the schema's ``type``
+    literals are exactly the registries' keys."""
+    from uturn_ocp.models import tyres
+    for section, laws, kind in (("grip", tyres.GRIP_CURVES, tyres.GripCurve),
+                                ("law", tyres.FORCE_LAWS, tyres.ForceLaw),
+                                ("combined", tyres.COMBINED, tyres.CombinedModel)):
+        assert set(laws) == _schema_types(section), section
+        for name, cls in laws.items():
+            assert issubclass(cls, kind) and cls.name == name, (section, name)
+            law = cls()  # every law has a default structure (the smallest table)
+            assert law == cls() and hash(law) == hash(cls()), name
+            assert callable(cls.of), name
+            assert all(isinstance(e, Entry) for e in law.params), name
+            assert all(e.source and e.source.startswith(f"tyre.{section}")
+                       for e in law.params), name
+    Fz, alpha, D = ca.SX.sym("Fz"), ca.SX.sym("alpha"), ca.SX.sym("D")
+    for name, cls in tyres.GRIP_CURVES.items():
+        curve = cls()
+        p, q = _symbols(curve.params)
+        assert not ca.Function("D", [Fz, p], [curve.grip(Fz, q)]).has_free(), name
+        assert callable(curve.check) and callable(curve.load_range), name
+    for name, cls in tyres.FORCE_LAWS.items():
+        law = cls()
+        p, q = _symbols(law.params)
+        f = ca.Function("Fy", [alpha, Fz, D, p], [law.force(alpha, Fz, D, q), law.slip_limit(q)])
+        assert not f.has_free() and f.size1_out(0) == 1, name
+        assert isinstance(cls.twice_differentiable, bool), name
+    for name, cls in tyres.COMBINED.items():
+        model = cls()
+        assert isinstance(cls.slip_ratios, bool), name
+        assert cls.lateral_laws is None or set(cls.lateral_laws) <= set(tyres.FORCE_LAWS), name
+        p, q = _symbols(model.params + (Entry("mu_ratio"),))
+        n = 2
+        a, kappa, Fx, Fy0, D_x = (ca.SX.sym(s, n) for s in ("a", "k", "Fx", "Fy0", "Dx"))
+        Fy, residual = model.forces([a[i] for i in range(n)],
+                                    [kappa[i] for i in range(n)] if cls.slip_ratios else [],
+                                    [Fx[i] for i in range(n)], [Fy0[i] for i in range(n)],
+                                    [D_x[i] for i in range(n)], q)
+        assert Fy.shape == (n, 1) and residual.shape == ((n, 1) if cls.slip_ratios else (0, 1))
+        assert not ca.Function("c", [a, kappa, Fx, Fy0, D_x, p], [Fy, residual]).has_free()
+        if cls.slip_ratios:  # their bound and scale, and a start value
+            assert "kappa_peak" in Layout(model.params).names, name
+            assert cls.start_slip_ratio is not tyres.CombinedModel.start_slip_ratio, name
+
+
+def test_no_module_branches_on_a_tyre_type_name():
+    """A tyre law's behaviour is asked of its object (``TyreModel``, the registries), never
+    found by comparing its YAML type name outside ``models/tyres`` and ``config``."""
+    from uturn_ocp.models import tyres
+    kinds = set(tyres.GRIP_CURVES) | set(tyres.FORCE_LAWS) | set(tyres.COMBINED)
+    offences = []
+    for name, path in _modules().items():
+        if name.startswith(("models.tyres", "config")):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Compare) and any(
+                    isinstance(c, ast.Constant) and c.value in kinds
+                    for side in (node.left, *node.comparators) for c in ast.walk(side)):
+                offences.append(f"{name}:{node.lineno}: {ast.unparse(node)}")
+    assert not offences, offences

@@ -6,8 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config.schema import GripTable
-from ..models import PAIR, WHEELS, limit_reached
+from ..models import PAIR, WHEELS, TyreModel, limit_reached
 from ..solve.nlp import Solution
 
 METRICS = ("success", "status", "message", "final_time", "effective_radius", "width",
@@ -200,9 +199,10 @@ def grip_table_range(problem, trajectory: dict) -> dict | None:
     spent outside the range [s]; ``left`` says whether any wheel left it (the curve continues
     linearly with its end slopes there, an extrapolation the data does not support)."""
     grip = problem.tyre.grip
-    if not isinstance(grip, GripTable):
+    data = TyreModel.of(problem.tyre).grip_curve.load_range(grip)
+    if data is None:
         return None
-    lo, hi = float(grip.fz[0]), float(grip.fz[-1])
+    lo, hi = data
     t = np.asarray(trajectory["t"], float)
     wheels = {}
     for w in WHEELS:

@@ -305,7 +305,7 @@ def _smoothness_note(tr) -> str | None:
     tyre = tr.model.tyre
     if tyre.twice_differentiable:
         return None
-    return (f"the {tyre.law_kind} tyre law's curvature jumps at saturation: where tyres cross "
+    return (f"the {tyre.law.name} tyre law's curvature jumps at saturation: where tyres cross "
             "it the derivatives are approximate (on the bundled Dugoff problem they match "
             "finite differences to 2e-5 at solver.tol 1e-12, docs/sensitivities.md)")
 

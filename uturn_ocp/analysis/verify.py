@@ -172,7 +172,7 @@ def excess_message(name: str, value: float, scale: float, unit: str, tol: float,
 
 def _fold_hint(model: VehicleModel) -> str:
     """Why a model with slip ratios as algebraics is hard to re-integrate (or nothing)."""
-    if model.tyre.combined_kind == "ellipse" or model.traits.get("speed") != "free":
+    if not model.tyre.combined.slip_ratios or model.traits.get("speed") != "free":
         return ""
     return ("; with the combined-slip magic formula a tyre at its longitudinal limit sits at "
             "the fold of F_x(kappa), where the algebraic equation has no solution nearby "

@@ -25,7 +25,7 @@ from .base import (CHASSIS_PARAMS, SLIP, STEER_PARAMS, TYRES, WHEEL_LOAD, PathLi
 from .blocks import (G, WHEELS, downforce, drag, free_speed_loads, slip_angles,
                      tyre_force_sums, wheel_shares)
 from .layout import Entry, Layout
-from .tyres import TyreModel, combined_weights, longitudinal_magic_formula
+from .tyres import TyreModel
 
 STATES = Layout.of(
     Entry("s", "m", "distance along the road centre line (the independent variable)"),
@@ -153,32 +153,24 @@ def spatial(xdot_time: dict, V, course, n, kappa) -> tuple[dict, object]:
 
 
 def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
-    """Lateral forces (4,) of the tyres at slip angles ``alpha`` (4,) and loads ``Fz``, and the
-    residuals (4,) [N] of the longitudinal forces ``Fx`` the drive and brakes ask of them.
-
-    Friction ellipse: F_y = F_y0(alpha) and no residual (``kappa`` empty; the ellipse is a
-    path limit). Combined-slip magic formula: F_y = G_yk F_y0(alpha), and F_x - G_xa F_x0(kappa)
-    = 0 fixes each tyre's slip ratio (tyres.combined_weights)."""
+    """Lateral forces (4,) of the tyres at slip angles ``alpha`` (4,), slip ratios ``kappa``
+    and loads ``Fz``, and the residuals [N] of the longitudinal forces ``Fx`` the drive and
+    brakes ask of them: the pure-slip forces F_y0(alpha) and the longitudinal grips
+    D_x = lambda D(F_z) combined by ``tyre.combined`` (``CombinedModel.forces``: the friction
+    ellipse keeps F_y0 and has no residual, ``kappa`` empty, the ellipse a path limit; the
+    combined-slip magic formula weights F_y0, and its residuals fix the slip ratios)."""
     Fy0 = [tyre.force(alpha[i], Fz[i], q) for i in range(4)]
-    if tyre.combined_kind == "ellipse":
-        return ca.vertcat(*Fy0), ca.SX(0, 1)
-    Fy, residual = [], []
-    for i in range(4):
-        G_xa, G_yk = combined_weights(alpha[i], kappa[i], q)
-        D_x = q["mu_ratio"] * tyre.grip(Fz[i], q)
-        Fx0 = longitudinal_magic_formula(kappa[i], D_x, q["mfx_shape"], q["kappa_peak"])
-        Fy.append(G_yk * Fy0[i])
-        residual.append(Fx[i] - G_xa * Fx0)
-    return ca.vertcat(*Fy), ca.vertcat(*residual)
+    D_x = [q["mu_ratio"] * tyre.grip(Fz[i], q) for i in range(4)]
+    return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q)
 
 
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
                path_limits: tuple[PathLimit, ...] = LIMITS) -> VehicleModel:
     """The free-speed model with (``lateral``: four-wheel) or without the lateral load
     transfer. Every other term is shared, so the two isolate the paper's effect. With the
-    combined-slip magic formula (``tyre.combined_kind``) the slip ratios are algebraics and
-    the friction ellipse is not a path limit."""
-    combined = tyre.combined_kind != "ellipse"
+    combined-slip magic formula (``tyre.combined.slip_ratios``) the slip ratios are
+    algebraics and the friction ellipse is not a path limit."""
+    combined = tyre.combined.slip_ratios
     params = PARAMS + tyre.params + tyre.combined_params
     algebraics = ALGEBRAICS + SLIP_RATIOS if combined else ALGEBRAICS
     if combined:

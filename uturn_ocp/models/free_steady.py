@@ -70,7 +70,7 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
 
 def _unknowns(model: VehicleModel) -> Layout:
     """UNKNOWNS, and the slip ratios with the combined-slip magic formula."""
-    return UNKNOWNS + SLIP_RATIOS if model.tyre.combined_kind != "ellipse" else UNKNOWNS
+    return UNKNOWNS + SLIP_RATIOS if model.tyre.combined.slip_ratios else UNKNOWNS
 
 
 def _scales(unknowns: Layout, q: dict) -> dict:

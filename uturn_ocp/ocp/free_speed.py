@@ -26,7 +26,7 @@ from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry
 from ..models.steady_state import SteadyState
 from ..models.free_speed import drive_front_share
-from ..models.tyres import TyreModel, slip_ratio_of
+from ..models.tyres import TyreModel
 from .base import Horizon, Ocp, Start
 
 CONTROL_WEIGHT = 1e-4
@@ -404,15 +404,16 @@ def start_controls(along, states, grid, t_grid, mass: float):
 
 def slip_ratios(problem: Problem, F) -> dict:
     """``{kappa_<wheel>: (n,)}`` of a start with total longitudinal force ``F`` (n,) [N]: each
-    tyre's share of the drive (F > 0) or brake force on the pure longitudinal magic formula at
-    its static load (zeros with the friction ellipse, whose models have no slip ratios) [-]."""
+    tyre's share of the drive (F > 0) or brake force at its static load, on the combined-slip
+    model's pure longitudinal curve (``CombinedModel.start_slip_ratio``; zeros with the
+    friction ellipse, whose models have no slip ratios) [-]."""
     F = np.asarray(F, float)
-    combined = problem.tyre.combined
-    if combined.type != "magic_formula":
+    tyre = TyreModel.of(problem.tyre)
+    if not tyre.combined.slip_ratios:
         return {f"kappa_{w}": 0 * F for w in WHEELS}
     v = problem.vehicle
-    tyre = TyreModel.of(problem.tyre)
     values = {e.name: e.value(problem) for e in tyre.params}
+    combined = {e.name: e.value(problem) for e in tyre.combined_params}
     loads = static_loads({"m": v.mass, "wf": v.weight_front})
     drive = np.asarray(wheel_shares(drive_front_share(problem))).ravel()
     brake = np.asarray(wheel_shares(v.brakes.balance_front)).ravel()
@@ -421,7 +422,7 @@ def slip_ratios(problem: Problem, F) -> dict:
         D_x = problem.tyre.grip.longitudinal_ratio * float(tyre.grip(loads[0 if i < 2 else 1],
                                                                         values))
         share = np.where(F >= 0, drive[i], brake[i])
-        out[f"kappa_{w}"] = slip_ratio_of(share * F, D_x, combined.shape, combined.kappa_peak)
+        out[f"kappa_{w}"] = tyre.combined.start_slip_ratio(share * F, D_x, combined)
     return out
 
 

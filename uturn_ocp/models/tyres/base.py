@@ -1,0 +1,126 @@
+"""The contracts of the three kinds of tyre law: a grip curve, a lateral force law and a
+combined-slip model.
+
+Each law is a frozen dataclass (hashable: a :class:`~uturn_ocp.models.tyres.TyreModel` of
+them is a cache key) with a class-level ``name``, the YAML ``type`` that selects it. It
+declares its parameters as :class:`~uturn_ocp.models.layout.Entry` with their YAML sources,
+so the same symbolic model serves every parameter set, and the behaviour the vehicle models
+call. A method's ``q`` is the parameter dict (name -> CasADi symbol or float) of the whole
+model; a law reads its own entries from it.
+"""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any, ClassVar
+
+from ...config.schema import value_at
+from ..layout import Entry
+
+LOAD_KEYS = ("vehicle.mass", "vehicle.weight_front")
+"""The keys that set the largest wheel load (a grip curve's check names them)."""
+
+
+def key_values(problem, keys, skip: str) -> str:
+    """``"key = value, ..."`` of ``keys`` but ``skip``: the rest of a check's context."""
+    return ", ".join(f"{k} = {value_at(problem, k):.6g}" for k in keys if k != skip)
+
+
+class GripCurve(ABC):
+    """D(F_z): the largest lateral force of one tyre at vertical load F_z [N]."""
+
+    name: ClassVar[str]
+    """The YAML ``tyre.grip.type``."""
+
+    @classmethod
+    def of(cls, section) -> "GripCurve":
+        """The curve's structure for a validated ``tyre.grip`` section (its table size, say)."""
+        return cls()
+
+    @property
+    @abstractmethod
+    def params(self) -> tuple[Entry, ...]:
+        """Its parameters, each with its YAML source."""
+
+    @abstractmethod
+    def grip(self, Fz, q: dict):
+        """D(F_z) [N]; symbolic or numeric."""
+
+    @abstractmethod
+    def check(self, problem, fz_max: float, changed: list[str]) -> None:
+        """Raise a ``ProblemError`` unless D is positive and increasing on (0, ``fz_max``] [N]
+        (and concave): name the key to change (one of ``changed``, the overridden keys, if
+        any is involved), what it must be, and the other keys involved with their values."""
+
+    def load_range(self, section) -> tuple[float, float] | None:
+        """The loads [N] the curve's data cover, beyond which it extrapolates (None: a
+        formula, valid at any load)."""
+        return None
+
+
+class ForceLaw(ABC):
+    """F_y(alpha, F_z): the pure-slip lateral force of one tyre, peak D(F_z) [N]."""
+
+    name: ClassVar[str]
+    """The YAML ``tyre.law.type``."""
+    twice_differentiable: ClassVar[bool]
+    """Whether F_y is C2 in the slip and the load (second-order results such as parametric
+    sensitivities assume it)."""
+
+    @classmethod
+    def of(cls, section) -> "ForceLaw":
+        """The law's structure for a validated ``tyre.law`` section."""
+        return cls()
+
+    @property
+    @abstractmethod
+    def params(self) -> tuple[Entry, ...]:
+        """Its parameters, each with its YAML source."""
+
+    @abstractmethod
+    def force(self, alpha, Fz, D, q: dict):
+        """F_y [N] at slip angle ``alpha`` [rad], load ``Fz`` [N] and grip ``D`` = D(F_z) [N]."""
+
+    @abstractmethod
+    def slip_limit(self, q: dict):
+        """The largest allowed |alpha| [rad]: the stable side of the curve."""
+
+
+class CombinedModel(ABC):
+    """How longitudinal and lateral grip combine at free speed (the constant-speed models
+    have no longitudinal force and ignore it)."""
+
+    name: ClassVar[str]
+    """The YAML ``tyre.combined.type``."""
+    slip_ratios: ClassVar[bool]
+    """Whether each tyre's slip ratio kappa is an algebraic variable fixing its F_x (bounded
+    and scaled by the model's ``kappa_peak`` parameter); otherwise F_x is free and the
+    friction ellipse bounds it as a path limit."""
+    lateral_laws: ClassVar[tuple[str, ...] | None] = None
+    """The lateral force laws (``ForceLaw.name``) it can combine with; None: any."""
+
+    @classmethod
+    def of(cls, section) -> "CombinedModel":
+        """The model's structure for a validated ``tyre.combined`` section."""
+        return cls()
+
+    @classmethod
+    def takes(cls, law: str) -> bool:
+        """Whether it combines with the lateral force law named ``law``."""
+        return cls.lateral_laws is None or law in cls.lateral_laws
+
+    @property
+    @abstractmethod
+    def params(self) -> tuple[Entry, ...]:
+        """Its parameters, each with its YAML source."""
+
+    @abstractmethod
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict) -> tuple[Any, Any]:
+        """(F_y (n,), residual (n,) or (0,)) [N] of n tyres at slip angles ``alpha`` [rad],
+        slip ratios ``kappa`` [-] (empty without ``slip_ratios``), asked longitudinal forces
+        ``Fx`` [N], pure-slip lateral forces ``Fy0`` [N] and longitudinal grips ``D_x`` [N];
+        ``residual == 0`` fixes the slip ratios."""
+
+    def start_slip_ratio(self, Fx, D_x, q: dict):
+        """The slip ratio [-] (numpy) that gives ``Fx`` at grip ``D_x`` [N], for a start point
+        (models with ``slip_ratios``; ``q`` the numeric parameter values)."""
+        raise NotImplementedError(f"the {self.name} combined model has no slip ratios")
