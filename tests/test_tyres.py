@@ -1,4 +1,5 @@
-"""Grip curves and force laws: peaks, limits, smoothness, concavity."""
+"""Grip curves, force laws and combined slip: peaks, limits, smoothness, concavity, and the
+law objects a tyre model is made of."""
 import math
 
 import casadi as ca
@@ -139,3 +140,36 @@ def test_combined_weights_are_one_at_pure_slip_and_fall_with_the_other_slip():
     assert G_xa == pytest.approx(math.cos(math.atan(B_xa * alpha)), rel=1e-14)
     B_yk = 10.6 * math.cos(math.atan(7.8 * alpha))
     assert G_yk == pytest.approx(math.cos(1.06 * math.atan(B_yk * kappa)), rel=1e-14)
+
+
+@pytest.mark.parametrize("path", uo.bundled_problems(), ids=lambda p: p.stem)
+def test_a_tyre_model_is_its_sections_laws(path):
+    """``TyreModel.of`` takes each law from its registry by the section's type, with the
+    table's size as its structure; equal sections give equal (cache-key) models."""
+    tyre = uo.load_problem(path).tyre
+    model = tyres.TyreModel.of(tyre)
+    assert (model.grip_curve.name, model.law.name, model.combined.name) == (
+        tyre.grip.type, tyre.law.type, tyre.combined.type)
+    assert model == tyres.TyreModel.of(tyre) and hash(model) == hash(tyres.TyreModel.of(tyre))
+    if tyre.grip.type == "table":
+        assert model.grip_curve.n_points == len(tyre.grip.fz)
+        assert model.grip_curve.load_range(tyre.grip) == (tyre.grip.fz[0], tyre.grip.fz[-1])
+    else:
+        assert model.grip_curve.load_range(tyre.grip) is None
+
+
+def test_both_combined_models_keep_the_pure_slip_force_without_slip_ratio():
+    """At kappa = 0 and F_x = 0 the combined-slip magic formula's lateral force is the
+    pure-slip F_y0 and its residual vanishes (G_yk = 1, F_x0(0) = 0); the friction ellipse
+    always keeps F_y0 and has no residual."""
+    q = {**COMBINED_Q, "mfx_shape": 1.65, "kappa_peak": 0.1}
+    Fy0, D_x, alpha = [1500.0, -800.0], [1800.0, 1700.0], [0.05, -0.03]
+    Fy, residual = tyres.COMBINED["magic_formula"]().forces(alpha, [0.0, 0.0], [0.0, 0.0],
+                                                           Fy0, D_x, q)
+    assert np.allclose(np.asarray(Fy).ravel(), Fy0, rtol=1e-15)
+    assert np.allclose(np.asarray(residual).ravel(), 0.0, atol=1e-12)
+    Fy, residual = tyres.COMBINED["ellipse"]().forces(alpha, [], [600.0, 0.0], Fy0, D_x, {})
+    assert np.asarray(Fy).ravel().tolist() == Fy0 and residual.shape == (0, 1)
+    # the magic formula's start slip ratio inverts its own F_x0
+    k = tyres.COMBINED["magic_formula"]().start_slip_ratio(900.0, 1800.0, q)
+    assert float(tyres.longitudinal_magic_formula(k, 1800.0, 1.65, 0.1)) == pytest.approx(900.0)

@@ -53,8 +53,9 @@ ALGEBRAICS = Layout.of(Entry("ax", "m/s^2", "body-longitudinal acceleration"),
                        Entry("ay", "m/s^2", "body-lateral acceleration"))
 SLIP_RATIOS = Layout.of(*(Entry(f"kappa_{w}", "-", f"longitudinal slip ratio, {w} tyre",
                                 limit="kappa_peak", label=f"slip_ratio_{w}") for w in WHEELS))
-"""The combined-slip magic formula's extra algebraics: kappa of every tyre, within
-+-kappa_peak (the stable side of F_x0)."""
+"""The extra algebraics of a combined-slip model with slip ratios (``CombinedModel.slip_ratios``:
+the combined-slip magic formula): kappa of every tyre, within +-kappa_peak (the stable side of
+F_x0)."""
 
 
 def _powertrain(problem):
@@ -167,9 +168,9 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
                path_limits: tuple[PathLimit, ...] = LIMITS) -> VehicleModel:
     """The free-speed model with (``lateral``: four-wheel) or without the lateral load
-    transfer. Every other term is shared, so the two isolate the paper's effect. With the
-    combined-slip magic formula (``tyre.combined.slip_ratios``) the slip ratios are
-    algebraics and the friction ellipse is not a path limit."""
+    transfer. Every other term is shared, so the two isolate the paper's effect. With a
+    combined-slip model that has slip ratios (``tyre.combined.slip_ratios``: the combined-slip
+    magic formula) they are algebraics and the friction ellipse is not a path limit."""
     combined = tyre.combined.slip_ratios
     params = PARAMS + tyre.params + tyre.combined_params
     algebraics = ALGEBRAICS + SLIP_RATIOS if combined else ALGEBRAICS

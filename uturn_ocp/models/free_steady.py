@@ -69,7 +69,8 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
 
 
 def _unknowns(model: VehicleModel) -> Layout:
-    """UNKNOWNS, and the slip ratios with the combined-slip magic formula."""
+    """UNKNOWNS, and the slip ratios with a combined-slip model that has them (the
+    combined-slip magic formula)."""
     return UNKNOWNS + SLIP_RATIOS if model.tyre.combined.slip_ratios else UNKNOWNS
 
 
