@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
+from uturn_ocp.solve import nlp
 
 from helpers import bundled, road as road_of, run_cli, straight_run_times
 
@@ -82,3 +83,65 @@ def test_the_bundled_lane_change_solves_verifies_and_keeps_to_the_lanes():
         left, right = road.data("left", s), road.data("right", s)
         assert np.all(n <= left + 1e-6) and np.all(-n <= right + 1e-6), name
         assert np.max(n) > road.lower[2]  # it did change lanes
+
+
+COAST = {"manoeuvre.objective": "max_entry_speed"}
+
+
+def test_the_coasting_run_frees_the_entry_speed_and_holds_the_forces_at_zero():
+    """max_entry_speed: V at the entry line a global variable (maximised), the drive and
+    brake forces zero at the entry line and their rates zero on every interval."""
+    from uturn_ocp.ocp import manoeuvre
+    problem = uo.override(uo.load_problem(LANE_CHANGE), COAST)
+    coast = manoeuvre(problem)
+    assert coast.coasting and not manoeuvre(uo.load_problem(LANE_CHANGE)).coasting
+    tr = nlp.transcription(problem, "bicycle_free", 8)
+    assert "V_entry" in tr.ocp.globals.names
+    for force in ("F_drive", "F_brake"):
+        assert tr.ocp.initial[force] == 0.0
+        rate = tr.index["U"][:, tr.model.u.index(f"{force}_rate")]
+        assert np.all(tr.lbw[rate] == 0) and np.all(tr.ubw[rate] == 0)
+
+
+@pytest.mark.parametrize("value", ["fastest", "1"])
+def test_a_bad_lane_change_objective_is_one_line_and_exit_2(value, capsys):
+    code, _, err = run_cli(["solve", LANE_CHANGE, "--set", f"manoeuvre.objective={value}"],
+                           capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "objective" in err, err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("model", ["bicycle_free", "four_wheel_free"])
+def test_coasting_down_huge_lanes_is_the_closed_form_roll_out(model):
+    """With lanes 100 m wider nothing limits the entry speed but its bound, and the car rolls
+    straight down the 61 m against rolling resistance alone (no aero in this car):
+    V(s)^2 = V0^2 - 2 c_rr g s, T = (V0 - V(61 m)) / (c_rr g), to 1e-6."""
+    problem = uo.override(uo.load_problem(LANE_CHANGE),
+                          {**COAST, "manoeuvre.extra_width": 100.0,
+                           "manoeuvre.entry_speed": 20.0, "transcription.place": False})
+    r = nlp.solve(problem, model)
+    assert r.success, r.status
+    a = problem.vehicle.rolling_resistance * 9.81
+    V0 = 20.0
+    V1 = np.sqrt(V0 ** 2 - 2 * a * 61.0)
+    assert r.metrics()["entry_speed"] == pytest.approx(V0, rel=1e-6)
+    assert r.final_time == pytest.approx((V0 - V1) / a, rel=1e-6)
+
+
+@pytest.mark.slow
+def test_the_four_wheel_car_coasts_through_slower_than_the_bicycle():
+    """The highest coasting entry speed through the ISO track, both models verified on their
+    placed meshes: the four-wheel car, whose lateral load transfer costs axle grip, gets
+    through at a lower speed than the bicycle (the tool's point), and neither at the search's
+    upper bound."""
+    problem = uo.override(uo.load_problem(LANE_CHANGE),
+                          {**COAST, "manoeuvre.entry_speed": 60.0})
+    results = uo.solve_models(problem)
+    speeds = {}
+    for name, r in results.items():
+        assert r.success, name
+        check = uo.verify(r, problem)
+        assert check.passed, (name, check.reason)
+        speeds[name] = r.metrics()["entry_speed"]
+        assert 15.0 < speeds[name] < 59.0, speeds
+    assert speeds["four_wheel_free"] < speeds["bicycle_free"], speeds

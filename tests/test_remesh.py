@@ -135,3 +135,16 @@ def test_a_drifting_re_integration_turns_the_placement_into_a_refinement():
     assert info["tolerance"] == refinement.PLACE_DEFECT_TOL
     assert info["steps"][0]["max_error"] > refinement.PLACE_DEFECT_TOL  # N = 20 is coarse
     assert info["steps"][1]["intervals"] > 20  # split on the defect
+
+
+@pytest.mark.slow
+def test_the_combined_slip_fold_is_a_failed_check_not_a_crash():
+    """With the combined-slip magic formula a tyre at its longitudinal limit sits at the fold
+    of F_x(kappa): between the collocation points Newton may find no slip ratio. The default
+    solve (mesh placement) still returns, and --verify reports the fold as its reason."""
+    problem = uo.override(HAIRPIN, {"tyre.combined.type": "magic_formula"})
+    r = uo.solve_models(problem, ["four_wheel_free"])["four_wheel_free"]
+    assert r.success, r.status
+    assert r.refinement["kind"] == "placement"
+    check = uo.verify(r, problem)
+    assert check.status == "failed" and "fold" in check.reason

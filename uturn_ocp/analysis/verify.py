@@ -147,7 +147,12 @@ def mesh_check(result: Result, problem: Problem, position_tol: float = POSITION_
     placement (``solve.refinement.place``): (the per-interval limit excess of
     :func:`interval_excess`, whether the re-integrated path drifts from the collocated one by
     more than ``position_tol`` [m] or ``heading_tol`` [rad] at a node, as :func:`verify`
-    would fail it; True too where IDAS failed)."""
+    would fail it). Where IDAS fails, the interval it failed in has an infinite excess and
+    the rest nothing; a model whose re-integration is no check (the combined-slip magic
+    formula's fold, docs/hairpin.md §7) says nothing: zeros, no drift."""
+    if result.intervals and _fold_hint(nlp.transcription(problem, result.model,
+                                                          result.intervals).model):
+        return np.zeros(result.intervals), False
     run = _run(result, problem, substeps)
     if run is None:
         raise ArgumentError("result", result.status, "must hold a solution to re-integrate")
@@ -156,7 +161,7 @@ def mesh_check(result: Result, problem: Problem, position_tol: float = POSITION_
     checked = sim.interval >= 0
     if not sim.success:
         out[min(int(sim.interval.max()) + 1, tr.intervals - 1)] = np.inf
-        return out, True
+        return out, False
     for _, excess, scale, _ in _excesses(model, sim, values):
         worst = np.max(excess / np.where(scale > 0, scale, 1.0), axis=1)
         np.maximum.at(out, sim.interval[checked], np.maximum(worst[checked], 0.0))

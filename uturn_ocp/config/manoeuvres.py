@@ -93,6 +93,11 @@ class LaneChange(_Entry):
     type: Literal["lane_change"]
     extra_width: Annotated[float, Field(ge=0, le=100)] = Field(
         default=0.0, description="added to every lane's ISO width [m] (0: the standard track)")
+    objective: Literal["min_time", "max_entry_speed"] = Field(
+        default="min_time", description="min_time: the least time from the entry line to the "
+        "exit line; max_entry_speed: the highest entry speed the car gets through at coasting "
+        "(no drive or brake force from the entry line on, ISO 3888-2's throttle released), "
+        "entry_speed then the upper end of the search and entry not read [-]")
 
 
 class Slalom(_Entry):

@@ -122,13 +122,17 @@ class VehicleModel:
     @cached_property
     def algebraic_solver(self) -> ca.Function:
         """Newton's method on the algebraic loop: ``(z guess, [x, u, p]) -> z`` with
-        ``alg(x, u, z, p) = 0``, for states where z is not a decision variable."""
+        ``alg(x, u, z, p) = 0``, for states where z is not a decision variable. Where it does
+        not converge (a combined-slip force beyond the tyre's peak has no slip ratio) it
+        returns its last iterate instead of raising: the caller checks the residual
+        (``evaluate``'s ``alg``)."""
         x, u, z = (ca.SX.sym(n, lay.size) for n, lay in (("x", self.x), ("u", self.u),
                                                           ("z", self.z)))
         p = ca.SX.sym("p", self.p.size)
         residual = self.f(x=x, u=u, z=z, p=p)["alg"]
         return ca.rootfinder(f"{self.name}_algebraic", "newton",
-                             ca.Function("alg", [z, ca.vertcat(x, u, p)], [residual]))
+                             ca.Function("alg", [z, ca.vertcat(x, u, p)], [residual]),
+                             {"error_on_fail": False})
 
     def solve_algebraic(self, z_guess, x, u, p) -> np.ndarray:
         """z (nz,) closing the algebraic loop at one sample, Newton from ``z_guess``."""

@@ -20,18 +20,26 @@ keeps its footprint (half its width) inside the lane's edges, -n_right(s) <= n <
 on a road from a file (``road_file``), with the road data of the lanes; the boundary conditions
 and the objective are that manoeuvre's. The start runs through each lane near the previous
 one's line (a straight line where the lanes allow one), blended across the change sections.
+
+The second objective (``manoeuvre.objective: max_entry_speed``) is the test as ISO runs it: the
+throttle released at the entry line, the highest entry speed at which the car still gets
+through. The car coasts (drive and brake forces zero everywhere, drag and rolling resistance
+slowing it), V at the entry line is a free variable at most ``entry_speed``, and the objective
+is that speed, maximised; the time through is reported beside it.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
 
 from ..config.schema import Problem
+from ..models.base import VehicleModel
+from ..models.layout import Entry, Layout
 from ..models.road import Straight
-from .base import Start
+from .base import Ocp, Start
 from .free_speed import FreeGuess
 from .road_file import RoadFile
 
@@ -43,6 +51,10 @@ MIN_EXIT_WIDTH = 3.0
 """Narrowest exit lane [m]."""
 GATE = 1e-6
 """A lane's bounds hold from this far before its line [m] (``Lanes._section``)."""
+ENTRY_SPEED = Layout.of(Entry("V_entry", "m/s", "speed at the entry line, maximised"))
+"""The coasting run's free entry speed (a global variable)."""
+COASTING = ("F_drive", "F_brake")
+"""The longitudinal force states held at zero when the car coasts."""
 
 
 @dataclass(frozen=True)
@@ -139,12 +151,46 @@ def lanes(problem: Problem, footprint: float) -> Lanes:
 @dataclass(frozen=True)
 class LaneChange(RoadFile):
     """The ISO double lane change's structure: whether the entry speed is fixed or an upper
-    limit (the rest of the problem is the road file's, on the lanes' track)."""
+    limit, and the objective (``goal``: min_time, or max_entry_speed coasting); the rest of
+    the problem is the road file's, on the lanes' track."""
 
+    goal: str = "min_time"
     name: ClassVar[str] = "lane_change"
+
+    @classmethod
+    def of(cls, problem: Problem) -> "LaneChange":
+        return cls(problem.manoeuvre.entry, problem.manoeuvre.objective)
+
+    @property
+    def coasting(self) -> bool:
+        return self.goal == "max_entry_speed"
 
     def road(self, problem: Problem) -> Lanes:
         return lanes(problem, self.footprint_of(problem))
+
+    def ocp(self, model: VehicleModel) -> Ocp:
+        """The road file's minimum-time run on the lanes; coasting (``max_entry_speed``):
+        the drive and brake forces held at zero, V at the entry line the global V_entry
+        (at most ``entry_speed``), the objective -V_entry (module docstring)."""
+        plain = super().ocp(model)
+        if not self.coasting:
+            return plain
+
+        def entry(x, g, q):
+            V = x["V"] / q["scale_V"]
+            return [(V - q["entry_speed"] / q["scale_V"], -np.inf, 0.0),
+                    (V - g["V_entry"] * q["scale_V_entry"] / q["scale_V"], 0.0, 0.0)]
+
+        # the forces zero at the entry line and their rates zero on every interval (not the
+        # force states bounded to zero at every point: the same NLP, fewer fixed variables)
+        forces = [k for k in COASTING if k in model.x]
+        signs = {**plain.signs, **{f"{k}_rate": (0.0, 0.0) for k in forces}}
+        return replace(plain, globals=plain.globals + ENTRY_SPEED, signs=signs,
+                       initial={**plain.initial, **{k: 0.0 for k in forces}},
+                       initial_constraints=entry, objective=lambda T_scaled, g: -g["V_entry"])
+
+    def scales(self, problem: Problem, guess: FreeGuess) -> dict:
+        return {**super().scales(problem, guess), "scale_V_entry": guess.V(0.0)}
 
     def check_width(self, problem: Problem) -> None:
         """Every lane is wider than the car by construction (ISO's widths exceed b)."""
@@ -176,5 +222,17 @@ class LaneChange(RoadFile):
                 out["F_lat"] = v.mass * V * V * k
             return out
 
-        return Start(plain.T, states, plain.algebraics, controls, plain.globals)
+        if not self.coasting:
+            return Start(plain.T, states, plain.algebraics, controls, plain.globals)
+
+        def coasting_states(s):  # the forces at zero; the speed profile is the guess's
+            return {**states(s), **{k: 0 * np.asarray(s, float) for k in COASTING}}
+
+        def coasting_controls(s_mesh):
+            out = controls(s_mesh)
+            return {**out, **{f"{k}_rate": 0 * out[f"{k}_rate"] for k in COASTING
+                              if f"{k}_rate" in out}}
+
+        return Start(plain.T, coasting_states, plain.algebraics, coasting_controls,
+                     {**plain.globals, "V_entry": float(guess.V(0.0))})
 

@@ -106,6 +106,10 @@ class Slalom(LaneChange):
 
     name: ClassVar[str] = "slalom"
 
+    @classmethod
+    def of(cls, problem: Problem) -> "Slalom":
+        return cls(problem.manoeuvre.entry)  # minimum time: the lane change's first objective
+
     def road(self, problem: Problem) -> Gates:
         return gates(problem, self.footprint_of(problem))
 

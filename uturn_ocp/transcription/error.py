@@ -28,7 +28,8 @@ def defects(tr, w: np.ndarray, P: np.ndarray, tau: np.ndarray | None = None) -> 
 
     ``(dX/dtau - h_k f(X, u_k, z)) / s_x``: the residual of the discretised dynamics, in the
     same scaled units as the collocation constraints, at points where they are not imposed;
-    z there closes the algebraic loop (Newton from the interpolated value).
+    z there closes the algebraic loop (Newton from the interpolated value); 0 where none does
+    (see :func:`limit_excess`).
     """
     poly = Polynomial.of(tr, w, P)
     N, nx = poly.intervals, tr.model.x.size
@@ -37,7 +38,9 @@ def defects(tr, w: np.ndarray, P: np.ndarray, tau: np.ndarray | None = None) -> 
     out = _between(tr, poly, P, tau)
     h = np.diff(poly.t_mesh)
     scale = tr.scale_values(P)[0]
-    return (dX - h[:, None, None] * out["xdot"].reshape(N, tau.size, nx)) / scale
+    defect = (dX - h[:, None, None] * out["xdot"].reshape(N, tau.size, nx)) / scale
+    defect[~out["closed"].reshape(N, tau.size)] = 0.0  # no z there: as limit_excess
+    return defect
 
 
 LIMIT_TOL = 1e-3
@@ -49,26 +52,37 @@ LIMIT_POINTS = np.linspace(0.0, 1.0, 11)[1:-1]
 limits)."""
 
 
+UNCLOSED = 1e-6
+"""An algebraic residual above this, in units of the algebraics' scales, means Newton found no
+z at a sample [-] (``_between``)."""
+
+
 def limit_excess(tr, w: np.ndarray, P: np.ndarray, tau: np.ndarray = LIMIT_POINTS) -> np.ndarray:
     """Largest excess of each interval over the model's path limits at local times ``tau``,
     (N,) [-], in units of each limit (``h`` is in units of its scale): max(h - upper,
     lower - h), 0 where every limit is kept; the algebraics closed from the polynomial's
-    states (Newton from the interpolated value), as the dynamics give them."""
+    states (Newton from the interpolated value), as the dynamics give them. A sample where
+    no z closes the loop (the combined-slip magic formula's fold: a longitudinal force at
+    the tyre's peak, docs/hairpin.md §7) counts as no excess: splitting does not remove a
+    fold, and ``--verify`` reports it."""
     model = tr.model
     lower, upper = (np.asarray(b, float) for b in model.h_bounds)
     if lower.size == 0:
         return np.zeros(tr.intervals)
     poly = Polynomial.of(tr, w, P)
     tau = np.atleast_1d(np.asarray(tau, float))
-    h = np.asarray(_between(tr, poly, P, tau)["h"]).reshape(poly.intervals, tau.size, -1)
-    excess = np.maximum(h - upper, lower - h)
-    return np.maximum(excess.max(axis=(1, 2)), 0.0)
+    out = _between(tr, poly, P, tau)
+    h = np.asarray(out["h"]).reshape(poly.intervals, tau.size, -1)
+    excess = np.maximum(h - upper, lower - h).max(axis=2)
+    excess[~out["closed"].reshape(poly.intervals, tau.size)] = 0.0
+    return np.maximum(excess.max(axis=1), 0.0)
 
 
 def _between(tr, poly: Polynomial, P: np.ndarray, tau: np.ndarray) -> dict:
     """The model's outputs (``VehicleModel.evaluate``) at local times ``tau`` of every interval
     (rows interval after interval), from the polynomial's states and the interval's control,
-    the algebraics closed by Newton from the interpolated value."""
+    the algebraics closed by Newton from the interpolated value, and ``closed`` (N m,): where
+    they are (residual within UNCLOSED)."""
     model = tr.model
     N, nx, m = poly.intervals, model.x.size, tau.size
     X = np.einsum("ij,kjn->kin", lagrange(poly.tau, tau), poly.nodes).reshape(N * m, nx)
@@ -77,7 +91,9 @@ def _between(tr, poly: Polynomial, P: np.ndarray, tau: np.ndarray) -> dict:
     U = np.repeat(poly.u, m, axis=0)
     xup = np.vstack([X.T, U.T, p.T])
     z = np.asarray(model.algebraic_solver.map(N * m)(z0.reshape(N * m, -1).T, xup)).T
-    return model.evaluate(X, U, z, p)
+    out = model.evaluate(X, U, z, p)
+    residual = np.asarray(out["alg"], float).reshape(N * m, -1) / tr.scale_values(P)[2]
+    return {**out, "closed": np.all(np.abs(residual) <= UNCLOSED, axis=1)}
 
 
 def error_estimate(tr, w: np.ndarray, P: np.ndarray) -> np.ndarray:
