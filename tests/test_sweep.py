@@ -3,6 +3,7 @@
 import csv
 import json
 import os
+import signal
 import threading
 
 import pytest
@@ -312,6 +313,25 @@ def test_side_by_side_runs_tasks_in_forked_processes_in_order():
     assert side_by_side(_pid_and_square, [(1,), (2,)], jobs=1)[1] == (os.getpid(), 4)
     with pytest.raises(ValueError, match="task 0 failed"):  # the first, in task order
         side_by_side(_fails, [(0,), (1,)], jobs=2)
+
+
+def _dies_on_one(x):
+    if x == 1:
+        os.kill(os.getpid(), signal.SIGKILL)  # as the out-of-memory killer would
+    return x * x
+
+
+def test_a_side_by_side_task_whose_process_is_killed_costs_that_task_only():
+    """A forked process killed without a word (SIGKILL) does not leave the caller waiting
+    for ever: its task's value is lost(task, why), the others are computed; without lost,
+    a RuntimeError names the signal."""
+    from uturn_ocp.studies.executors import side_by_side
+    out = side_by_side(_dies_on_one, [(0,), (1,), (2,)], jobs=2,
+                       lost=lambda task, why: ("lost", task, why))
+    assert out[0] == 0 and out[2] == 4
+    assert out[1][:2] == ("lost", (1,)) and "signal 9" in out[1][2], out[1]
+    with pytest.raises(RuntimeError, match="killed by signal 9"):
+        side_by_side(_dies_on_one, [(0,), (1,)], jobs=2)
 
 
 def _bad_input(x):

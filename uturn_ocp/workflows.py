@@ -101,7 +101,21 @@ def solve_models(problem: Problem, models=None, intervals: int | None = None,
         registry.info(m)
         nlp.check_resources(Structure.of(problem, m, intervals), problem.solver.max_wall_time)
     tasks = [(problem, m, starts, intervals, refine, sensitivities) for m in models]
-    return dict(zip(models, side_by_side(_solve_model, tasks, jobs)))
+    return dict(zip(models, side_by_side(_solve_model, tasks, jobs, lost=_lost)))
+
+
+WORKER_DIED = "worker_died"
+"""The status of a model whose side-by-side process died without a result."""
+
+
+def _lost(task: tuple, why: str) -> Result:
+    """The failed Result of a model of :func:`solve_models` whose process died (``why``):
+    a status, not a crash; the other models keep theirs."""
+    problem, model = task[:2]
+    return Result.failure(problem.name, model, WORKER_DIED,
+                          f"no result: {why}; solve it alone (--jobs 1) or with more memory",
+                          getattr(problem.manoeuvre, "heading_change", float("nan")),
+                          manoeuvre=problem.manoeuvre.type)
 
 
 def places_mesh(problem: Problem) -> bool:

@@ -55,6 +55,11 @@ ENTRY_SPEED = Layout.of(Entry("V_entry", "m/s", "speed at the entry line, maximi
 """The coasting run's free entry speed (a global variable)."""
 COASTING = ("F_drive", "F_brake")
 """The longitudinal force states held at zero when the car coasts."""
+TIME_WEIGHT = 1e-2
+"""Weight of the scaled time at the exit line beside the scaled entry speed in the coasting
+objective [-]: a tie-break that picks, of the runs through at the highest entry speed, the
+quickest (the two agree: a faster entry is a quicker run), so that the path after the last
+gate is not left to the control regularisation alone."""
 
 
 @dataclass(frozen=True)
@@ -171,7 +176,8 @@ class LaneChange(RoadFile):
     def ocp(self, model: VehicleModel) -> Ocp:
         """The road file's minimum-time run on the lanes; coasting (``max_entry_speed``):
         the drive and brake forces held at zero, V at the entry line the global V_entry
-        (at most ``entry_speed``), the objective -V_entry (module docstring)."""
+        (at most ``entry_speed``), the objective -V_entry, with TIME_WEIGHT times the exit
+        time as a tie-break (module docstring)."""
         plain = super().ocp(model)
         if not self.coasting:
             return plain
@@ -187,7 +193,8 @@ class LaneChange(RoadFile):
         signs = {**plain.signs, **{f"{k}_rate": (0.0, 0.0) for k in forces}}
         return replace(plain, globals=plain.globals + ENTRY_SPEED, signs=signs,
                        initial={**plain.initial, **{k: 0.0 for k in forces}},
-                       initial_constraints=entry, objective=lambda T_scaled, g: -g["V_entry"])
+                       initial_constraints=entry,
+                       objective=lambda T_scaled, g: TIME_WEIGHT * g["tf"] - g["V_entry"])
 
     def scales(self, problem: Problem, guess: FreeGuess) -> dict:
         return {**super().scales(problem, guess), "scale_V_entry": guess.V(0.0)}

@@ -172,26 +172,74 @@ def check_scheduler(address: str) -> int:
     raise ArgumentError("scheduler", address, "must be tcp://HOST:PORT or local:N")
 
 
-def side_by_side(fn: Callable, tasks: list[tuple], jobs: int) -> list:
+def side_by_side(fn: Callable, tasks: list[tuple], jobs: int,
+                 lost: Callable[[tuple, str], Any] | None = None) -> list:
     """``[fn(*task) for task in tasks]``, in this process when ``jobs`` <= 1 or there is one
-    task (or the platform cannot fork), else in up to ``jobs`` forked processes that run at
-    once: a fork starts with this process's imports and loaded problem, so it costs
-    milliseconds where a spawned worker imports again (the sweep's workers are spawned
+    task (or the platform cannot fork), else each task in its own forked process, up to
+    ``jobs`` at once: a fork starts with this process's imports and loaded problem, so it
+    costs milliseconds where a spawned worker imports again (the sweep's workers are spawned
     because they live long and build many NLPs; these run one task each and carry no cache
     back). Results come in task order; an exception in a task is raised here; Ctrl-C stops
-    every process."""
+    every process. A process that dies without answering (killed: the out-of-memory killer,
+    ``kill -9``) costs its task only: its value is ``lost(task, why)``, or, without ``lost``,
+    a RuntimeError saying so; the other tasks run on."""
     import multiprocessing
+    from multiprocessing.connection import wait
     if jobs <= 1 or len(tasks) <= 1 or "fork" not in multiprocessing.get_all_start_methods():
         return [fn(*task) for task in tasks]
     context = multiprocessing.get_context("fork")
-    with context.Pool(min(jobs, len(tasks)), initializer=worker_init,
-                      initargs=(os.getpid(), (signal.SIGINT,))) as pool:
-        pending = [pool.apply_async(_guarded, (fn, task)) for task in tasks]
-        outcomes = [p.get() for p in pending]  # leaving the block terminates the processes
-    for ok, value in outcomes:
+    outcomes: dict[int, tuple[bool, Any]] = {}
+    running: dict[Any, tuple[int, Any]] = {}  # receiving end -> (task index, process)
+    queue = list(enumerate(tasks))
+    try:
+        while queue or running:
+            while queue and len(running) < jobs:
+                i, task = queue.pop(0)
+                receiver, sender = context.Pipe(duplex=False)
+                process = context.Process(target=_one_task,
+                                          args=(sender, fn, task, os.getpid()), daemon=True)
+                process.start()
+                sender.close()  # the child's end only: its death is an end of file here
+                running[receiver] = (i, process)
+            for receiver in wait(list(running)):  # an answer, or the end of a dead child
+                i, process = running.pop(receiver)
+                outcomes[i] = _answer(process, receiver, tasks[i], lost)
+    finally:  # Ctrl-C or an error here: no process outlives the call
+        for _, process in running.values():
+            process.terminate()
+            process.join()
+    for i in range(len(tasks)):
+        ok, value = outcomes[i]
         if not ok:
             raise value
-    return [value for _, value in outcomes]
+    return [outcomes[i][1] for i in range(len(tasks))]
+
+
+def _one_task(sender, fn: Callable, task: tuple, parent: int) -> None:
+    """A side-by-side process: :func:`worker_init`, the task, its outcome sent back."""
+    worker_init(parent)
+    sender.send(_guarded(fn, task))
+    sender.close()
+
+
+def _answer(process, receiver, task: tuple, lost: Callable | None) -> tuple[bool, Any]:
+    """The outcome a finished side-by-side process sent, or, if it died without one, what
+    ``lost`` makes of it (a RuntimeError without ``lost``)."""
+    try:
+        outcome = receiver.recv()
+    except (EOFError, OSError):
+        outcome = None
+    receiver.close()
+    process.join()
+    if outcome is not None:
+        return outcome
+    code = process.exitcode
+    why = (f"its process was killed by signal {-code}"
+           + (" (SIGKILL: e.g. the out-of-memory killer)" if code == -signal.SIGKILL else "")
+           if code is not None and code < 0 else f"its process ended with exit code {code}")
+    if lost is None:
+        return False, RuntimeError(f"a side-by-side task died: {why}")
+    return True, lost(task, why)
 
 
 def _guarded(fn: Callable, task: tuple) -> tuple[bool, Any]:
