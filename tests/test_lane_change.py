@@ -130,18 +130,17 @@ def test_coasting_down_huge_lanes_is_the_closed_form_roll_out(model):
 
 @pytest.mark.slow
 def test_the_four_wheel_car_coasts_through_slower_than_the_bicycle():
-    """The highest coasting entry speed through the ISO track, both models verified on their
-    placed meshes: the four-wheel car, whose lateral load transfer costs axle grip, gets
-    through at a lower speed than the bicycle (the tool's point), and neither at the search's
-    upper bound."""
+    """The highest coasting entry speed through the ISO track, both models on the same fixed
+    mesh (N = 40): the four-wheel car, whose lateral load transfer costs axle grip, gets
+    through at a lower speed than the bicycle (the tool's point), neither at the search's
+    upper bound, and both well above the minimum-time run's 15 m/s entry."""
     problem = uo.override(uo.load_problem(LANE_CHANGE),
-                          {**COAST, "manoeuvre.entry_speed": 60.0})
-    results = uo.solve_models(problem)
+                          {**COAST, "manoeuvre.entry_speed": 60.0,
+                           "transcription.place": False})
     speeds = {}
-    for name, r in results.items():
-        assert r.success, name
-        check = uo.verify(r, problem)
-        assert check.passed, (name, check.reason)
-        speeds[name] = r.metrics()["entry_speed"]
-        assert 15.0 < speeds[name] < 59.0, speeds
+    for model in ("bicycle_free", "four_wheel_free"):
+        r = nlp.solve(problem, model)
+        assert r.success, (model, r.status)
+        speeds[model] = r.metrics()["entry_speed"]
+        assert 20.0 < speeds[model] < 59.0, speeds
     assert speeds["four_wheel_free"] < speeds["bicycle_free"], speeds

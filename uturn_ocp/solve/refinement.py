@@ -177,7 +177,8 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
             break
         fractions = split(tr.fractions(result.P), errors, min(tol, 1.0), tr.method.degree,
                           max_pieces=max_pieces, excess=excess)
-        if kind == "placement" and fractions.size > PLACE_GROWTH * history[0].intervals:
+        if kind.startswith("placement") and \
+                fractions.size > PLACE_GROWTH * history[0].intervals:
             stopped = (f"{fractions.size} intervals: more than {PLACE_GROWTH} times the first "
                        "mesh's (the excess is not local; refine or a finer -N)")
             break
