@@ -53,11 +53,13 @@ def test_the_start_runs_in_every_lane():
             np.all(n > road.lower[k] + road.footprint), k
 
 
-@pytest.mark.parametrize("value", ["-1", "'wide'", "1000"])
-def test_a_bad_extra_width_is_one_line_and_exit_2(value, capsys):
-    code, _, err = run_cli(["solve", LANE_CHANGE, "--set", f"manoeuvre.extra_width={value}"],
+@pytest.mark.parametrize("key, value", [("extra_width", "-1"), ("extra_width", "'wide'"),
+                                        ("extra_width", "1000"), ("objective", "fastest"),
+                                        ("objective", "1")])
+def test_a_bad_lane_change_value_is_one_line_and_exit_2(key, value, capsys):
+    code, _, err = run_cli(["solve", LANE_CHANGE, "--set", f"manoeuvre.{key}={value}"],
                            capsys)
-    assert code == 2 and len(err.strip().splitlines()) == 1 and "extra_width" in err, err
+    assert code == 2 and len(err.strip().splitlines()) == 1 and key in err, err
 
 
 @pytest.mark.slow
@@ -101,13 +103,6 @@ def test_the_coasting_run_frees_the_entry_speed_and_holds_the_forces_at_zero():
         assert tr.ocp.initial[force] == 0.0
         rate = tr.index["U"][:, tr.model.u.index(f"{force}_rate")]
         assert np.all(tr.lbw[rate] == 0) and np.all(tr.ubw[rate] == 0)
-
-
-@pytest.mark.parametrize("value", ["fastest", "1"])
-def test_a_bad_lane_change_objective_is_one_line_and_exit_2(value, capsys):
-    code, _, err = run_cli(["solve", LANE_CHANGE, "--set", f"manoeuvre.objective={value}"],
-                           capsys)
-    assert code == 2 and len(err.strip().splitlines()) == 1 and "objective" in err, err
 
 
 @pytest.mark.slow
