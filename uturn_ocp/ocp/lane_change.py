@@ -58,8 +58,10 @@ COASTING = ("F_drive", "F_brake")
 TIME_WEIGHT = 1e-2
 """Weight of the scaled time at the exit line beside the scaled entry speed in the coasting
 objective [-]: a tie-break that picks, of the runs through at the highest entry speed, the
-quickest (the two agree: a faster entry is a quicker run), so that the path after the last
-gate is not left to the control regularisation alone."""
+quickest, so that the path after the last gate is not left to the control regularisation
+alone. The two nearly agree, a faster entry being a quicker run: on the fixed N = 40 mesh
+the tie-break lowers the bicycle's entry speed by 5e-6 of it (31.39990 against 31.40005
+m/s)."""
 
 
 @dataclass(frozen=True)

@@ -5,8 +5,9 @@ the transcription's, ``transcription.error``).
 estimate exceeds the tolerance, or whose path limits are exceeded between the collocation
 points by more than ``LIMIT_TOL`` of the limit, is split and the problem re-solved, until
 every interval is under both or the re-mesh budget is spent. :func:`place` is the same loop
-on the path-limit excess alone: the default of the free-speed manoeuvres, so that their
-default mesh keeps every limit between the points (``transcription.place``).
+on the path-limit excess (the collocation polynomial's and the re-integration's), and on the
+defect too where the re-integration drifts: the default of the free-speed manoeuvres, so
+that their default mesh passes ``--verify`` (``transcription.place``).
 
 Each re-solve starts warm from the previous primal-dual point moved onto the new mesh
 (``transcription.remesh.move``). Where a manoeuvre's optima come in known branches
@@ -39,6 +40,9 @@ PLACE_STEPS = 16
 """Largest number of re-meshes of :func:`place` [-]."""
 PLACE_PIECES = 8
 """Most pieces :func:`place` cuts an interval into at once [-]."""
+REFINE_PIECES = 4
+"""Most pieces :func:`refine` cuts an interval into at once [-] (and :func:`place` once it
+splits on the defect)."""
 PLACE_DEFECT_TOL = 1e-3
 """The collocation-defect tolerance :func:`place` takes on once the re-integration drifts from
 the collocated path (``check``), in units of the state scales [-]: the level at which the
@@ -116,7 +120,7 @@ def refine(problem: Problem, model: str, tol: float | None = None,
     if starts != 0:
         check_starts(starts)
     return _loop(problem, model, tol, int(max_iter), intervals, first, starts,
-                 max_pieces=4, kind="refinement")
+                 max_pieces=REFINE_PIECES, kind="refinement")
 
 
 def place(problem: Problem, model: str, first: Solution, max_iter: int = PLACE_STEPS,
@@ -165,7 +169,7 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
             found, drifts = check(result)
             excess = np.maximum(excess, found)
             if drifts and not math.isfinite(tol):  # the dynamics too, from now on, as
-                tol, max_pieces = PLACE_DEFECT_TOL, 4  # refine does
+                tol, max_pieces = PLACE_DEFECT_TOL, REFINE_PIECES  # refine does
                 kind = "placement+defect"
                 errors = error_estimate(tr, result.w, result.P)
         history.append(RefineStep(N, float(errors.max()), float(excess.max()),
