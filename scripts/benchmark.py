@@ -50,7 +50,6 @@ from uturn_ocp.cli import usable_cores  # noqa: E402
 from uturn_ocp.solve import compiled, nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
 from _baselines import radius, solve_symbolic, symbolic  # noqa: E402
-from baseline_fatrop import fatrop_solver, stagewise  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 TARGETS = {"build": 0.1, "cold": 0.060, "warm": 0.020, "end_to_end": 0.8, "exponent": 1.0,
@@ -148,20 +147,15 @@ def symbolic_solve_case(problem, model):
 
 
 def fatrop_solve_case(problem, model):
-    """fatrop on the tool's NLP in stage order (scripts/baseline_fatrop.py), from the same
-    start: measured beside IPOPT, not shipped (docs/performance.md)."""
-    tr = nlp.transcription(problem, model)
-    layout = stagewise(tr, problem)
-    solver = fatrop_solver(layout, problem)
+    """fatrop (``solver.backend: fatrop``, opt-in) on the same NLP from the same start,
+    measured beside IPOPT (docs/performance.md §5)."""
+    on_fatrop = uo.override(problem, {"solver.backend": "fatrop"})
+    nlp.built(on_fatrop, model)
 
     def run():
-        began = time.perf_counter()
-        sol = solver(x0=layout.x0, p=layout.P, **layout.bounds)
-        seconds = time.perf_counter() - began
-        w = layout.tool_point(sol["x"])
-        sample = tr.sample(w, layout.P)
-        return Baseline(seconds, int(solver.stats()["iter_count"]), tr.horizon(layout.P, w),
-                        radius(sample["y"]))
+        r = nlp.solve(on_fatrop, model)
+        return Baseline(r.solve_time, r.iterations, r.final_time,
+                        r.metrics().get("effective_radius", float("nan")))
     return run
 
 

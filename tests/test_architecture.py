@@ -22,6 +22,7 @@ from uturn_ocp.solve import nlp
 from uturn_ocp.transcription import DirectCollocation
 
 PACKAGE = Path(uo.__file__).resolve().parent
+ROOT = Path(__file__).resolve().parents[1]
 LAYERS = ["version", "config", "output", "models", "ocp", "transcription", "solve", "analysis", "studies",
           "report", "workflows", "cli", "__main__"]
 """Bottom to top: a module may import from its own layer and those below, never above."""
@@ -395,3 +396,18 @@ def test_no_module_branches_on_a_tyre_type_name():
                     for side in (node.left, *node.comparators) for c in ast.walk(side)):
                 offences.append(f"{name}:{node.lineno}: {ast.unparse(node)}")
     assert not offences, offences
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")
+                                          if not p.name.startswith("_")))
+def test_every_script_starts(script):
+    """Each script imports what it uses from the package and its sibling scripts and answers
+    --help (a refactor that renames what a script imports fails here, not in a benchmark
+    run); one that needs an optional extra (`pip install ".[bench]"`) may say so instead."""
+    import subprocess
+    import sys
+    proc = subprocess.run([sys.executable, str(ROOT / "scripts" / script), "--help"],
+                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+    optional = "No module named 'rockit'" in proc.stderr
+    assert proc.returncode == 0 or optional, proc.stderr[-600:]
