@@ -14,6 +14,8 @@ collocation's own order on a smooth one.
 """
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import numpy as np
 
@@ -83,10 +85,17 @@ def at_points(data, ocp, degree: int) -> list[dict]:
     return [{e.name: data[i * degree + j] for i, e in enumerate(found)} for j in range(degree)]
 
 
+@lru_cache(maxsize=64)
+def _weights_at(colloc_tau: tuple, tau: float) -> np.ndarray:
+    """The Lagrange basis of the collocation points at one local time (the same few for every
+    node of a build)."""
+    return lagrange(np.asarray(colloc_tau, float), np.array([tau]))[0]
+
+
 def between(data, ocp, degree: int, colloc_tau: np.ndarray, tau: float) -> dict:
     """``{name: value}`` at local time ``tau`` of an interval (its node ends, tau 0 or 1): the
     interval's polynomial through its collocation points' values ``data``."""
-    weights = lagrange(np.asarray(colloc_tau, float), np.array([tau]))[0]
+    weights = _weights_at(tuple(float(t) for t in colloc_tau), float(tau))
     return {e.name: sum(float(weights[j]) * data[i * degree + j] for j in range(degree))
             for i, e in enumerate(entries(ocp))}
 
