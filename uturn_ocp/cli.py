@@ -254,7 +254,8 @@ def _solve(args) -> int:
         print(line, file=sys.stderr)
     failed = [r for r in results.values() if not r.success]
     for r in failed:
-        print(f"{r.model}: solver did not converge: {r.status} ({r.message})", file=sys.stderr)
+        what = "no result" if r.status == workflows.WORKER_DIED else "solver did not converge"
+        print(f"{r.model}: {what}: {r.status} ({r.message})", file=sys.stderr)
     unverified = [v for v in checks.values() if not v.passed]
     for v in unverified:
         print(f"{v.model}: verification {v.status}: {v.reason}", file=sys.stderr)

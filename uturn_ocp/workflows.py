@@ -114,7 +114,7 @@ def _lost(task: tuple, why: str) -> Result:
     a status, not a crash; the other models keep theirs."""
     problem, model = task[:2]
     return Result.failure(problem.name, model, WORKER_DIED,
-                          f"no result: {why}; solve it alone (--jobs 1) or with more memory",
+                          f"{why}; solve it alone (--jobs 1) or with more memory",
                           getattr(problem.manoeuvre, "heading_change", float("nan")),
                           manoeuvre=problem.manoeuvre.type)
 
