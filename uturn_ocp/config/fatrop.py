@@ -10,23 +10,15 @@ refused as unknown.
 """
 from __future__ import annotations
 
+from .ipopt import ALLOWED as _IPOPT
 from .options import check as _check
-from .options import integer as _int
-from .options import real as _real
 
-ALLOWED = {
-    "tol": _real(1e-14, 1.0, "relative convergence tolerance (also solver.tol)"),
-    "max_iter": _int(0, 100_000, "iteration limit (also solver.max_iter)"),
-    "constr_viol_tol": _real(1e-14, 1e10, "absolute constraint violation tolerance"),
-    "compl_inf_tol": _real(1e-14, 1e10, "absolute complementarity tolerance"),
-    "mu_init": _real(1e-20, 1e3, "initial barrier parameter"),
-    "barrier_tol_factor": _real(1e-3, 1e3, "barrier subproblem tolerance factor"),
-    "mu_linear_decrease_factor": _real(1e-3, 0.999, "monotone barrier linear decrease"),
-    "mu_superlinear_decrease_power": _real(1.0, 2.0, "monotone barrier superlinear decrease"),
-    "bound_push": _real(1e-12, 1.0, "initial distance from the bounds (absolute)"),
-    "bound_frac": _real(1e-12, 0.5, "initial distance from the bounds (relative)"),
-    "max_soc": _int(0, 100, "second-order corrections per step"),
-}
+NAMES = ("tol", "max_iter", "constr_viol_tol", "compl_inf_tol", "mu_init", "barrier_tol_factor",
+         "mu_linear_decrease_factor", "mu_superlinear_decrease_power", "bound_push",
+         "bound_frac", "max_soc")
+"""The options fatrop takes under IPOPT's names and meanings (each tried, module docstring)."""
+
+ALLOWED = {name: _IPOPT[name] for name in NAMES}
 """Option name -> its type, range and meaning. Every other option is refused."""
 
 

@@ -118,9 +118,7 @@ def derivative_functions(structure: Structure) -> dict:
     ``hess_lag(x, p, lam_f, lam_g)`` -> the upper triangle of the Hessian of
     lam_f f + lam_g'g in x."""
     for (name, built_for), prepared in _SHARED.items():
-        functions = backend(name).derivative_functions(prepared) if built_for == structure \
-            else {}
-        if functions:
+        if built_for == structure and (functions := backend(name).derivative_functions(prepared)):
             return functions
     return {}
 
