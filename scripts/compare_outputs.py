@@ -21,6 +21,7 @@ import csv
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -100,7 +101,9 @@ class Diff:
             return
         x, y = (_number(v) if not isinstance(v, bool) else None for v in (a, b))
         if x is None or y is None:
-            if a != b and key not in TEXT_OK:
+            if isinstance(a, str) and isinstance(b, str) and a != b and key not in TEXT_OK:
+                self.text(where, key, a, b)
+            elif a != b and key not in TEXT_OK:
                 self.failures.append(f"{where}: {a!r} != {b!r}")
             return
         if key in LOOSE:
@@ -114,6 +117,21 @@ class Diff:
         self.worst = max(self.worst, rel)
         if rel > self.rtol and abs(x - y) > 1e-12:
             self.failures.append(f"{where}: {x!r} != {y!r} (relative {rel:.2e})")
+
+
+    def text(self, where: str, key: str, a: str, b: str) -> None:
+        """Two texts with numbers in them ('cold:default=2.21;up=2.25'): the same words,
+        and each number compared as a number."""
+        words_a, words_b = NUMBER.split(a), NUMBER.split(b)
+        if words_a != words_b:
+            self.failures.append(f"{where}: {a!r} != {b!r}")
+            return
+        for i, (x, y) in enumerate(zip(NUMBER.findall(a), NUMBER.findall(b))):
+            self.value(f"{where}#{i}", key, x, y)
+
+
+NUMBER = re.compile(r"[-+]?(?:\d+\.\d*|\.\d+|\d+)(?:[eE][-+]?\d+)?")
+"""A number inside a text."""
 
 
 def _read(path: Path):

@@ -14,7 +14,7 @@ from uturn_ocp.models.tyres import TyreModel
 NAME = "four_wheel_even"
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q):
+def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
     Fz = transferred_loads(ay, {**q, "lambda_f": 0.5})
     Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),
                     tyre.force(alpha_r, Fz[2], q), tyre.force(alpha_r, Fz[3], q))

@@ -13,13 +13,15 @@ import numpy as np
 import pytest
 
 import even_split
+import lagged_transfer
 import uturn_ocp as uo
 from uturn_ocp import cli
-from uturn_ocp.models import TyreModel, registry
+from uturn_ocp.models import TyreModel, registry, steady_state
+from uturn_ocp.models.blocks import G
 from uturn_ocp.models.layout import Entry, Layout
 from uturn_ocp.ocp import Horizon, UTurn
 from uturn_ocp.solve import nlp
-from uturn_ocp.transcription import DirectCollocation
+from uturn_ocp.transcription import DirectCollocation, Structure
 
 PACKAGE = Path(uo.__file__).resolve().parent
 ROOT = Path(__file__).resolve().parents[1]
@@ -173,6 +175,65 @@ def test_the_even_split_model_is_the_four_wheel_model_at_lambda_f_one_half(even)
     assert added.success and reference.success
     assert added.effective_radius == pytest.approx(reference.effective_radius, rel=1e-8)
     assert added.final_time == pytest.approx(reference.final_time, rel=1e-8)
+
+
+@pytest.fixture
+def lagged():
+    """``register(tau) -> name``: the lagged model with time constant tau [s], registered
+    under a name of its own until the test ends."""
+    names = []
+
+    def register(tau):
+        name = f"{lagged_transfer.NAME}_{len(names)}"
+        registry.register(name, lagged_transfer.builder(name, tau), "four-wheel, lag",
+                          "tab:green")
+        names.append(name)
+        return name
+    yield register
+    for name in names:
+        registry.unregister(name)
+
+
+def test_a_model_state_of_its_own_is_in_the_steady_state_and_the_start(lagged):
+    """A state no manoeuvre knows (the lagged model's a_t): the steady turn solves for it from
+    the declarations (a_t = a_y there, so the four-wheel model's limit), the U-turn's start
+    ramps it in with the others and its scale is its declared nominal."""
+    problem = uo.load_problem()
+    tyre = TyreModel.of(problem.tyre)
+    model = registry.build(lagged(0.05), tyre)
+    assert model.x.names[-1] == "a_t" and "a_t" in steady_state.unknowns(model)
+    ss = steady_state.numerical(problem, model)
+    reference = steady_state.numerical(problem, registry.build("four_wheel", tyre))
+    assert ss.success and ss.values["a_t"] == pytest.approx(ss.ay, rel=1e-9)
+    assert ss.ay == pytest.approx(reference.ay, rel=1e-9)
+    assert ss.Fz == pytest.approx(reference.Fz, rel=1e-8)
+    tr = nlp._transcription(Structure.of(problem, model.name, 10))[0]
+    manoeuvre = tr.ocp.manoeuvre
+    guess = manoeuvre.reference(problem, model)[1]
+    P = tr.parameters(problem, manoeuvre.scales(problem, guess))
+    assert tr.values(P)["scale_a_t"] == G
+    w0 = tr.start_point(P, manoeuvre.start(problem, guess))
+    X = tr.nodes(w0, P)["X"]
+    a_t, ay = X[:, model.x.index("a_t")], ss.ay
+    assert a_t[0] == 0 and a_t.max() == pytest.approx(ay, rel=1e-12)
+
+
+@pytest.mark.slow
+@pytest.mark.slow
+def test_a_fast_load_transfer_lag_is_the_four_wheel_model(lagged):
+    """As the lag's time constant tau goes to 0 the lagged model becomes the four-wheel model:
+    the optimal time's difference shrinks in proportion to tau (a_t trails a_y by about tau
+    times its rate)."""
+    problem = uo.load_problem()
+    reference = uo.solve(problem, "four_wheel", 20)
+    gaps = {}
+    for tau in (1e-3, 1e-4):
+        lagged_run = uo.solve(problem, lagged(tau), 20)
+        assert reference.success and lagged_run.success
+        gaps[tau] = abs(lagged_run.final_time / reference.final_time - 1)
+        assert lagged_run.effective_radius == pytest.approx(reference.effective_radius,
+                                                            rel=1e-5)
+    assert gaps[1e-3] < 2e-4 and 5 < gaps[1e-3] / gaps[1e-4] < 20, gaps
 
 
 def test_an_unregistered_model_is_refused(capsys):

@@ -207,7 +207,7 @@ def _scales(tr, problem) -> dict:
 
 # --- the compiled cache ----------------------------------------------------------------------
 
-N_SMALL = 6
+N_SMALL = 8
 """A mesh small enough to compile in a few seconds."""
 
 

@@ -12,6 +12,7 @@ how its wheel loads and tyre forces follow from the slip angles and a_y.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Callable
@@ -24,16 +25,17 @@ from .layout import Entry, Layout
 from .tyres import TyreModel
 
 STATES = Layout.of(
-    Entry("x", "m", "CG position along the initial heading"),
-    Entry("y", "m", "CG position to the left of the initial heading"),
-    Entry("psi", "rad", "yaw angle"),
-    Entry("beta", "rad", "sideslip angle of the CG velocity"),
-    Entry("r", "rad/s", "yaw rate"),
+    Entry("x", "m", "CG position along the initial heading", nominal=10.0, pose=True),
+    Entry("y", "m", "CG position to the left of the initial heading", nominal=10.0, pose=True),
+    Entry("psi", "rad", "yaw angle", nominal=math.pi, pose=True),
+    Entry("beta", "rad", "sideslip angle of the CG velocity", nominal=0.05),
+    Entry("r", "rad/s", "yaw rate", nominal=1.0),
     Entry("delta", "rad", "road-wheel steer angle", limit="delta_max", label="steer"),
 )
+"""The planar chassis' states (a model adds its own after them: ``constant_speed``)."""
 CONTROLS = Layout.of(Entry("delta_rate", "rad/s", "road-wheel steer rate", limit="delta_rate_max",
                            label="steer_rate"))
-ALGEBRAICS = Layout.of(Entry("ay", "m/s^2", "body-lateral acceleration"))
+ALGEBRAICS = Layout.of(Entry("ay", "m/s^2", "body-lateral acceleration", nominal=G))
 CHASSIS_PARAMS = Layout.of(
     Entry("m", "kg", "total mass", source="vehicle.mass"),
     Entry("Iz", "kg m^2", "yaw moment of inertia about the CG", source="vehicle.yaw_inertia"),
@@ -156,22 +158,30 @@ class VehicleModel:
         return {name: np.asarray(v).T for name, v in zip(self.f.name_out(), out)}
 
 
-def constant_speed(name: str, tyre: TyreModel,
-                   wheel_forces: Callable, path_limits: tuple[PathLimit, ...]) -> VehicleModel:
+def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
+                   path_limits: tuple[PathLimit, ...], states: Layout = Layout(),
+                   rates: Callable | None = None, params: Layout = Layout()) -> VehicleModel:
     """The constant-speed planar model on the wheel loads and tyre forces of one model.
 
-    ``wheel_forces(tyre, alpha_f, alpha_r, ay, q) -> (Fz, Fy)``, each (4,) in ``WHEELS``
-    order [N]; ``path_limits`` chooses among :data:`SLIP` and :data:`WHEEL_LOAD`.
+    ``wheel_forces(tyre, alpha_f, alpha_r, ay, q, x) -> (Fz, Fy)``, each (4,) in ``WHEELS``
+    order [N], ``x`` every state by name; ``path_limits`` chooses among :data:`SLIP` and
+    :data:`WHEEL_LOAD`. A model with states of its own (load transfer with timing, say)
+    declares them in ``states`` (after the planar ones, each with its nominal scale and start
+    value), their time derivatives in ``rates(x, ay, q) -> {state: derivative}``, and its own
+    parameters in ``params``; the steady state, the starts and the scales follow from the
+    declarations.
     """
-    params = VEHICLE_PARAMS + tyre.params
-    x, xs = STATES.symbols("x")
+    layout = STATES + states
+    params = VEHICLE_PARAMS + params + tyre.params
+    x, xs = layout.symbols("x")
     u, us = CONTROLS.symbols("u")
     z, zs = ALGEBRAICS.symbols("z")
     p, q = params.symbols("p")
     alpha_f, alpha_r = slip_angles(xs, q)
-    Fz, Fy = wheel_forces(tyre, alpha_f, alpha_r, zs["ay"], q)
+    Fz, Fy = wheel_forces(tyre, alpha_f, alpha_r, zs["ay"], q, xs)
     Fyf, Fyr = Fy[0] + Fy[1], Fy[2] + Fy[3]
-    xdot = STATES.stack(chassis(xs, us, Fy, q))
+    own = rates(xs, zs["ay"], q) if states else {}
+    xdot = layout.stack({**chassis(xs, us, Fy, q), **own})
     alg = zs["ay"] - lateral_acceleration(xs["delta"], Fyf, Fyr, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     slip_lim = tyre.slip_limit(q)
@@ -182,7 +192,7 @@ def constant_speed(name: str, tyre: TyreModel,
     f = ca.Function(name, [x, u, z, p], [xdot, alg, h, h_scale, y],
                     ["x", "u", "z", "p"], ["xdot", "alg", "h", "h_scale", "y"])
     assert not f.has_free()
-    return VehicleModel(name, tyre, STATES, CONTROLS, ALGEBRAICS, params, OUTPUTS,
+    return VehicleModel(name, tyre, layout, CONTROLS, ALGEBRAICS, params, OUTPUTS,
                         tuple(path_limits), f)
 
 

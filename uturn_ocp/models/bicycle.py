@@ -8,7 +8,7 @@ from .blocks import static_loads
 from .tyres import TyreModel
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q):
+def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
     """Static loads on every tyre; each axle's two tyres give the same force [N]."""
     Nf, Nr = static_loads(q)
     Fyf_tyre, Fyr_tyre = tyre.force(alpha_f, Nf, q), tyre.force(alpha_r, Nr, q)

@@ -8,7 +8,7 @@ from .blocks import transferred_loads
 from .tyres import TyreModel
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q):
+def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
     """Loads with the lateral transfer at a_y; each tyre's force at its own load [N]."""
     Fz = transferred_loads(ay, q)
     Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),

@@ -5,7 +5,10 @@ A :class:`Layout` is an ordered tuple of :class:`Entry` (name, unit, description
 vector-valued entries). It makes the CasADi symbols of a vector and packs and unpacks numeric
 vectors by name (acados' ``model.x``, do-mpc's ``model.x['beta']``). Variables (states,
 controls, algebraics) may name a ``limit``: the parameter that bounds their magnitude, which
-the transcription also uses as their scale. Parameters name their ``source``: the YAML key
+the transcription also uses as their scale; the others declare a ``nominal`` magnitude, the
+scale wherever the manoeuvre gives none. Every variable has a ``start`` value, which a start
+point takes where its manoeuvre says nothing of it, and a state says whether it is a ``pose``
+(where the car is, not how it moves: free in a steady state). Parameters name their ``source``: the YAML key
 path the value comes from (``vehicle.mass``), and ``derive(problem)`` where the value is not
 read there as it is; road data (``road``) are given per point by the transcription.
 """
@@ -30,6 +33,15 @@ class Entry:
     """Variables: the parameter L with |value| <= L; the variable is scaled by L."""
     label: str | None = None
     """Variables with a limit: the limit's short name in reports (``steer``)."""
+    nominal: float | None = None
+    """Variables without a limit: their nominal magnitude [SI], the scale the transcription
+    gives them where the manoeuvre gives none (``scale_<name>``)."""
+    start: float = 0.0
+    """Variables: the value [SI] of a start point where the manoeuvre's start does not give
+    one (the model's own states, which no manoeuvre knows)."""
+    pose: bool = False
+    """States: a position or heading of the car, not a measure of its motion. A steady state
+    leaves it free (it grows at a constant rate), a steady turn's unknowns are the others."""
     source: str | None = None
     """Parameters: the YAML key path of the value (``vehicle.mass``)."""
     derive: Callable[[Any], Any] | None = None
@@ -169,6 +181,12 @@ class Layout:
     def rows(self, columns: Mapping[str, Iterable]) -> np.ndarray:
         """The (n, size) array of ``{name: column}``: :meth:`columns` inverted."""
         return np.column_stack([np.asarray(columns[name], float) for name in self.names])
+
+    def complete(self, columns: Mapping[str, Any], n: int) -> dict:
+        """``columns`` (name -> (n,) values) with every missing entry at its ``start`` value:
+        a start point for a layout whose maker knows only some of its entries."""
+        return {e.name: columns[e.name] if e.name in columns else np.full(n, e.start)
+                for e in self.entries}
 
     def values(self, problem) -> np.ndarray:
         """The numeric parameter vector of ``problem`` (every entry's :meth:`Entry.value`)."""

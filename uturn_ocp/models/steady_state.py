@@ -7,8 +7,9 @@ optimal-control problem (``ocp.uturn``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import Mapping
 
 import casadi as ca
 import numpy as np
@@ -66,34 +67,48 @@ class SteadyState:
     alpha: tuple         # (alpha_f, alpha_r) [rad]
     Fz: tuple            # (fl, fr, rl, rr) [N]
     limited_by: str      # front_grip | rear_grip | wheel_lift | steer_limit
+    values: Mapping = field(default_factory=dict)
+    """Every unknown of the steady turn by name (``unknowns``: the model's states but its
+    poses, and its algebraics) [SI]; empty where none was found."""
 
 
-UNKNOWNS = Layout.of(Entry("beta", "rad"), Entry("r", "rad/s"), Entry("delta", "rad"),
-                     Entry("ay_g", "-", "lateral acceleration in g"))
-"""The steady state's decision vector."""
+def unknowns(model: VehicleModel) -> Layout:
+    """A steady turn's unknowns, from the model's declarations: every state that is not a
+    pose (``Entry.pose``: position and heading grow at a constant rate) and every algebraic."""
+    return Layout(tuple(e for e in model.x if not e.pose) + tuple(model.z))
+
+
+def _scale(entry: Entry, q: dict):
+    """An unknown's scale: its limit parameter, else its nominal value (else 1) [SI]."""
+    return q[entry.limit] if entry.limit else (entry.nominal or 1.0)
 
 
 @lru_cache(maxsize=None)
 def _solver(model: VehicleModel):
-    """max a_y s.t. beta_dot = r_dot = 0, a_y loop closed, |alpha| <= limit, F_z >= 0 on
-    every tyre, |delta| <= delta_max. Decision ``UNKNOWNS``; parameters p."""
-    w, v = UNKNOWNS.symbols("w")
+    """max a_y s.t. the rate of every unknown state is 0, the algebraic loop closed, the
+    model's path limits held (``h_bounds``) and every limited variable within its limit
+    (scaled bounds). Decision: the ``unknowns``, each over its scale; parameters p. Returns
+    (solver, lbg, ubg, lbw, ubw)."""
+    unknown = unknowns(model)
+    w = ca.SX.sym("w", unknown.size)
     p, q = model.p.symbols("p")
-    x = model.x.stack({"x": 0, "y": 0, "psi": 0, "beta": v["beta"], "r": v["r"],
-                       "delta": v["delta"]})
-    out = model.f(x=x, u=ca.DM.zeros(model.u.size), z=v["ay_g"] * G, p=p)
-    xdot, y = model.x.split(out["xdot"]), model.y.split(out["y"])
-    lim = model.tyre.slip_limit(q)
-    alpha = ca.vertcat(y["alpha_f"], y["alpha_r"])
-    Fz = ca.vertcat(*[y[f"Fz_{w_}"] for w_ in WHEELS])
-    g = ca.vertcat(xdot["beta"] * q["V"] / G, xdot["r"] / 10.0, out["alg"] / G,
-                   alpha / lim, Fz / (q["m"] * G), v["delta"] / q["delta_max"])
-    nlp = {"x": w, "p": p, "f": -v["ay_g"], "g": g}
+    v = {e.name: w[unknown.index(e.name)] * _scale(e, q) for e in unknown}
+    x = model.x.stack({e.name: v.get(e.name, e.start) for e in model.x})
+    out = model.f(x=x, u=ca.DM.zeros(model.u.size), z=model.z.stack(v), p=p)
+    xdot = model.x.split(out["xdot"])
+    turn_rate = G / q["V"]  # the course rate of a 1 g turn [rad/s]
+    rates = [xdot[e.name] / (_scale(e, q) * turn_rate) for e in unknown
+             if e.name in model.x and not ca.SX(xdot[e.name]).is_zero()]
+    alg = model.z.split(out["alg"])
+    residuals = [alg[e.name] / _scale(e, q) for e in model.z]
+    g = ca.vertcat(*rates, *residuals, out["h"])
+    nlp = {"x": w, "p": p, "f": -v["ay"] / G, "g": g}
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.tol": 1e-10}
     solver = ca.nlpsol(f"steady_{model.name}", "ipopt", nlp, opts)
-    lbg = np.r_[0, 0, 0, -1, -1, np.zeros(4), -1]
-    ubg = np.r_[0, 0, 0, 1, 1, np.full(4, np.inf), 1]
-    return solver, lbg, ubg
+    zeros = np.zeros(len(rates) + len(residuals))
+    h_lo, h_hi = model.h_bounds
+    limited = np.array([1.0 if e.limit else np.inf for e in unknown])
+    return solver, np.r_[zeros, h_lo], np.r_[zeros, h_hi], -limited, limited
 
 
 def numerical(problem: Problem, model: VehicleModel) -> SteadyState:
@@ -103,27 +118,30 @@ def numerical(problem: Problem, model: VehicleModel) -> SteadyState:
     it declare the problem infeasible), once more from half of it. A steady state that still
     fails is reported with ``success`` False and nan values, never as a limit.
     """
-    solver, lbg, ubg = _solver(model)
+    solver, lbg, ubg, lbw, ubw = _solver(model)
+    unknown = unknowns(model)
     V, L = problem.manoeuvre.speed, problem.vehicle.wheelbase
     p = model.param_values(problem)
+    q = model.p.unpack(p)
+    scale = np.array([_scale(e, q) for e in unknown])
     for level in (1.0, 0.5):
         r0 = level * G / V
-        x0 = UNKNOWNS.pack({"beta": 0.0, "r": r0, "ay_g": level,
-                            "delta": min(L * r0 / V, 0.5 * problem.vehicle.max_steer)})
-        sol = solver(x0=x0, p=p, lbg=lbg, ubg=ubg)
+        chassis = {"beta": 0.0, "r": r0, "ay": level * G,
+                   "delta": min(L * r0 / V, 0.5 * problem.vehicle.max_steer)}
+        x0 = np.array([chassis.get(e.name, e.start) for e in unknown]) / scale
+        sol = solver(x0=x0, p=p, lbg=lbg, ubg=ubg, lbx=lbw, ubx=ubw)
         if solver.stats()["success"]:
             break
     else:
         nan = math.nan
         return SteadyState(False, nan, nan, nan, nan, nan, (nan, nan), (nan,) * 4, "unknown")
-    found = UNKNOWNS.unpack(sol["x"])
-    beta, r, delta, ay_g = (found[name] for name in UNKNOWNS.names)
-    x = model.x.pack({"beta": beta, "r": r, "delta": delta}, default=0.0)
-    y = model.y.unpack(model.f(x=x, u=np.zeros(model.u.size), z=ay_g * G, p=p)["y"])
+    found = unknown.unpack(np.asarray(sol["x"]).ravel() * scale)
+    x = model.x.pack({e.name: found.get(e.name, e.start) for e in model.x})
+    y = model.y.unpack(model.f(x=x, u=np.zeros(model.u.size), z=model.z.pack(found), p=p)["y"])
     alpha = (y["alpha_f"], y["alpha_r"])
     Fz = tuple(y[f"Fz_{w}"] for w in WHEELS)
+    beta, r, delta, ay = (found[name] for name in ("beta", "r", "delta", "ay"))
     limit = limit_reached(min(Fz), abs(delta), problem.vehicle.mass, problem.vehicle.max_steer)
     if limit is None:
         limit = "rear_grip" if abs(alpha[1]) >= abs(alpha[0]) else "front_grip"
-    ay = ay_g * G
-    return SteadyState(True, ay, V * V / ay, beta, r, delta, alpha, Fz, limit)
+    return SteadyState(True, ay, V * V / ay, beta, r, delta, alpha, Fz, limit, found)

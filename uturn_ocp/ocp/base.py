@@ -7,7 +7,9 @@ variable scales (``scale_<name>``, :meth:`Ocp.scale_names`), so one transcriptio
 design. A :class:`Start` is a start point as physical functions of the independent variable.
 
 Variables are scaled, x = scale * x~: a variable with a ``limit`` (models.layout) is scaled by
-that parameter and bounded by |x~| <= 1; every other one by its ``scale_<name>`` parameter.
+that parameter and bounded by |x~| <= 1; every other one by its ``scale_<name>`` parameter,
+whose value the manoeuvre gives (``scales``) or, for a variable it does not know, the model
+declares (``Entry.nominal``).
 """
 from __future__ import annotations
 
@@ -99,6 +101,23 @@ q)`` (the first node) return :data:`Constraints`
         names = [f"scale_{e.name}" for lay in (m.x, m.u, m.z) for e in lay if e.limit is None]
         names += ["scale_T"] if self.horizon.free else []
         return tuple(names + [f"scale_{e.name}" for e in self.globals])
+
+
+    def complete_scales(self, scales: Mapping[str, float]) -> dict:
+        """``{scale name: value}`` of every scale this OCP needs (``scale_names``): the
+        manoeuvre's ``scales`` where it gives one (extra names ignored), else the variable's
+        declared ``nominal``; a ValueError names a variable with neither."""
+        declared = {f"scale_{e.name}": e.nominal for lay in (self.model.x, self.model.u,
+                                                              self.model.z) for e in lay}
+        out = {}
+        for name in self.scale_names:
+            value = scales.get(name, declared.get(name))
+            if value is None:
+                raise ValueError(f"no scale for {name[len('scale_'):]!r} of model "
+                                 f"{self.model.name!r}: the manoeuvre gives none and the "
+                                 "model declares no nominal value")
+            out[name] = value
+        return out
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Mapping
 
 import numpy as np
 
@@ -48,19 +48,33 @@ WIDTH = Layout.of(Entry("W", "m", "road width: 0 <= y <= W"))
 
 @dataclass(frozen=True)
 class Guess:
-    """A steady-state turn to start from: radius [m], sideslip [rad], yaw rate [rad/s],
-    steer [rad], lateral acceleration [m/s^2]."""
+    """A steady-state turn to start from: its radius [m] and the value of every unknown of
+    the steady turn (``steady_state.unknowns``: sideslip beta [rad], yaw rate r [rad/s],
+    steer delta [rad], lateral acceleration ay [m/s^2] and a model's own states) [SI]."""
 
     radius: float
-    beta: float
-    r: float
-    delta: float
-    ay: float
+    values: Mapping[str, float]
+
+    @property
+    def beta(self) -> float:
+        return self.values["beta"]
+
+    @property
+    def r(self) -> float:
+        return self.values["r"]
+
+    @property
+    def delta(self) -> float:
+        return self.values["delta"]
+
+    @property
+    def ay(self) -> float:
+        return self.values["ay"]
 
     def scaled(self, factor: float) -> "Guess":
-        """The circle of ``factor`` times the radius at the same speed."""
-        return Guess(self.radius * factor, self.beta / factor, self.r / factor,
-                     self.delta / factor, self.ay / factor)
+        """The circle of ``factor`` times the radius at the same speed (every rate, angle and
+        acceleration over ``factor``: a start, not a steady state)."""
+        return Guess(self.radius * factor, {k: v / factor for k, v in self.values.items()})
 
 
 @dataclass(frozen=True)
@@ -120,10 +134,11 @@ class UTurn:
         (V^2/g and a kinematic steer if the steady state fails)."""
         ss = steady_state.numerical(problem, model)
         if ss.success and math.isfinite(ss.radius) and ss.ay > 0:
-            return ss, Guess(ss.radius, ss.beta, ss.r, ss.delta, ss.ay)
+            return ss, Guess(ss.radius, dict(ss.values))
         V = problem.manoeuvre.speed
         R = V * V / G
-        return ss, Guess(R, 0.0, V / R, problem.vehicle.wheelbase / R, G)
+        return ss, Guess(R, {"beta": 0.0, "r": V / R, "delta": problem.vehicle.wheelbase / R,
+                             "ay": G})
 
     @staticmethod
     def nominal_time(problem: Problem, guess: Guess) -> float:
@@ -131,7 +146,8 @@ class UTurn:
         return problem.manoeuvre.heading_change * guess.radius / problem.manoeuvre.speed
 
     def scales(self, problem: Problem, guess: Guess) -> dict:
-        """Nominal values of the variables from the steady circle (scale_<name>), [SI]."""
+        """Nominal values of the chassis' variables from the steady circle (scale_<name>)
+        [SI]; a model's own states keep their declared nominal values."""
         R, V = guess.radius, problem.manoeuvre.speed
         return {"scale_x": R, "scale_y": R, "scale_psi": math.pi,
                 "scale_beta": max(abs(guess.beta), 0.02), "scale_r": V / R,
@@ -153,15 +169,19 @@ class UTurn:
             up = np.clip(t / ramp, 0, 1)
             return np.minimum(up, np.clip((T - t) / ramp, 0, 1)) if straight else up
 
+        def motion(t):  # every steady unknown, states and algebraics, ramped in with the steer
+            w = profile(t)
+            return {name: w * value for name, value in guess.values.items()}
+
         def states(t):
             chi, w, R = chi_f * t / T, profile(t), guess.radius
-            return {"x": R * np.sin(chi), "y": R * (1 - np.cos(chi)), "psi": chi - w * guess.beta,
-                    "beta": w * guess.beta, "r": w * guess.r, "delta": w * guess.delta}
+            return {**motion(t), "x": R * np.sin(chi), "y": R * (1 - np.cos(chi)),
+                    "psi": chi - w * guess.beta}
 
         def controls(t_mesh):
             return {"delta_rate": np.diff(profile(t_mesh)) * guess.delta / np.diff(t_mesh)}
 
-        return Start(T, states, lambda t: {"ay": profile(t) * guess.ay}, controls)
+        return Start(T, states, motion, controls)
 
     def exit_start(self, problem: Problem, guess: Guess, samples: int = 2000) -> Start | None:
         """A start with the countersteer exit of the fast turns built in (None for a free
@@ -199,20 +219,20 @@ class UTurn:
             hold = max(hold + (chi_f - chi[-1]) / course_rate, 0.0)
         t, steer, follow, chi, T = build(hold)
         dt = t[1] - t[0]
-        columns = {
+        columns = {  # the steady unknowns follow the steer, the steer is the profile
+            **{name: value * follow for name, value in guess.values.items()},
             "x": np.r_[0.0, np.cumsum(0.5 * (np.cos(chi[1:]) + np.cos(chi[:-1])) * dt)] * V,
             "y": np.r_[0.0, np.cumsum(0.5 * (np.sin(chi[1:]) + np.sin(chi[:-1])) * dt)] * V,
-            "psi": chi - guess.beta * follow, "beta": guess.beta * follow,
-            "r": guess.r * follow, "delta": steer * d_ss}
+            "psi": chi - guess.beta * follow, "delta": steer * d_ss}
         steer_rate = np.gradient(steer * d_ss, t)
 
-        def states(q):
+        def states(q):  # states and algebraics alike
             return {k: np.interp(q, t, v) for k, v in columns.items()}
 
         def controls(t_mesh):
             return {"delta_rate": np.interp(0.5 * (t_mesh[:-1] + t_mesh[1:]), t, steer_rate)}
 
-        return Start(T, states, lambda q: {"ay": np.interp(q, t, guess.ay * follow)}, controls)
+        return Start(T, states, states, controls)
 
     # --- reading a solution -----------------------------------------------------------------
     @staticmethod

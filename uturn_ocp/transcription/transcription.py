@@ -61,7 +61,7 @@ class Transcription:
         :func:`mesh.graded` by ``transcription.grading``)."""
         values = {e.name: e.value(problem) for e in self.model.p if e.road is None}
         values.update({e.name: e.value(problem) for e in self.ocp.parameters if e.road is None})
-        values.update({name: scales[name] for name in self.ocp.scale_names})
+        values.update(self.ocp.complete_scales(scales))
         if fractions is None and hasattr(self.ocp.manoeuvre, "fractions"):
             fractions = self.ocp.manoeuvre.fractions(problem, self.intervals)
         values["mesh_fractions"] = self._checked_fractions(fractions,
@@ -172,7 +172,8 @@ class Transcription:
     # --- start points -----------------------------------------------------------------------
     def start_point(self, P: np.ndarray, start: Start) -> np.ndarray:
         """The scaled decision vector of a physical :class:`Start` on the mesh of P, clipped to
-        the bounds."""
+        the bounds; a variable the start does not give takes its declared ``start`` value
+        (``Layout.complete``)."""
         idx, m = self.index, self.model
         N, d = self.intervals, self.method.degree
         sx, su, sz = self.scale_values(P)
@@ -184,11 +185,12 @@ class Transcription:
             value = start.globals.get(g)
             w0[idx[g]] = 1.0 if value is None else value / v[f"scale_{g}"]
         t_mesh, t_colloc = self.node_times(P, start.T)
-        w0[idx["X"]] = m.x.rows(start.states(t_mesh)) / sx
         t = t_colloc.ravel()
-        w0[idx["Xc"]] = (m.x.rows(start.states(t)) / sx).reshape(N, d, -1)
-        w0[idx["Z"]] = (m.z.rows(start.algebraics(t)) / sz).reshape(N, d, -1)
-        w0[idx["U"]] = m.u.rows(start.controls(t_mesh)) / su
+        w0[idx["X"]] = m.x.rows(m.x.complete(start.states(t_mesh), N + 1)) / sx
+        w0[idx["Xc"]] = (m.x.rows(m.x.complete(start.states(t), t.size)) / sx).reshape(N, d, -1)
+        w0[idx["Z"]] = (m.z.rows(m.z.complete(start.algebraics(t), t.size)) / sz
+                        ).reshape(N, d, -1)
+        w0[idx["U"]] = m.u.rows(m.u.complete(start.controls(t_mesh), N)) / su
         return np.clip(w0, self.lbw, self.ubw)
 
     # --- reading a solution -----------------------------------------------------------------
