@@ -73,11 +73,13 @@ def solve_robust(problem: Problem, model: str = "four_wheel", intervals: int | N
                                              fractions, start))
 
 
-def default_models(problem: Problem) -> tuple[str, str]:
-    """The bicycle/four-wheel pair the problem's manoeuvre takes: ``models.PAIR`` for the
-    constant-speed U-turn, ``models.registry.FREE_PAIR`` for the free-speed manoeuvres."""
+def default_models(problem: Problem) -> tuple[str, ...]:
+    """The bicycle/four-wheel pair the problem's manoeuvre takes (``models.PAIR`` for the
+    constant-speed U-turn, ``models.registry.FREE_PAIR`` for the free-speed manoeuvres), and
+    the models whose optional sections the problem gives (``registry.defaults``: the roll
+    model with a ``vehicle.suspension``)."""
     from .ocp import manoeuvre
-    return registry.pair(manoeuvre(problem).speed)
+    return registry.defaults(manoeuvre(problem).speed, problem)
 
 
 def solve_models(problem: Problem, models=None, intervals: int | None = None,

@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..models import PAIR, WHEELS, TyreModel, limit_reached
+from ..models import registry
+from ..models.registry import FREE_PAIR
 from ..solve.nlp import Solution
 
 METRICS = ("success", "status", "message", "final_time", "effective_radius", "width",
@@ -222,3 +224,24 @@ def radius_ratio(results: dict) -> float | None:
         return None
     return f.effective_radius / b.effective_radius
 
+
+
+def ratios(results: dict) -> dict:
+    """``{model: {radius_to_bicycle, time_to_bicycle, radius_to_four_wheel,
+    time_to_four_wheel}}`` for every solved model beside the pair (the roll model, say):
+    its R_eff and T over those of the bicycle and of the quasi-static four-wheel model of its
+    kind (``models.PAIR`` or ``FREE_PAIR``), each None where that model did not solve (and
+    the radius ones at free speed, where there is no R_eff)."""
+    out = {}
+    for name, r in results.items():
+        if name in PAIR + FREE_PAIR or not r.success:
+            continue
+        entry = {}
+        for to, other in zip(("bicycle", "four_wheel"), registry.pair(registry.info(name).speed)):
+            o = results.get(other)
+            ok = o is not None and o.success
+            entry[f"radius_to_{to}"] = (r.effective_radius / o.effective_radius
+                                       if ok and np.isfinite(o.effective_radius) else None)
+            entry[f"time_to_{to}"] = r.final_time / o.final_time if ok else None
+        out[name] = entry
+    return out

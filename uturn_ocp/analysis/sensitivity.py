@@ -34,6 +34,7 @@ import numpy as np
 from ..config.errors import ProblemError
 from ..config.loader import override
 from ..config.schema import Problem, unit_of, value_at
+from ..models.suspension import front_share
 from ..solve.nlp import Solution
 from ..transcription import Structure
 from .kkt import WEAK_FACTOR, parameter_derivatives
@@ -43,7 +44,7 @@ OUTPUTS = ("final_time", "effective_radius", "width")
 """The metrics differentiated, where the manoeuvre defines them (free speed: final_time)."""
 SECTIONS = ("vehicle", "tyre", "road", "manoeuvre")
 """The YAML sections whose numeric values are differentiated."""
-EFFECTIVE = {"vehicle.load_transfer_front": lambda problem: problem.vehicle.lambda_f}
+EFFECTIVE = {"vehicle.load_transfer_front": front_share}
 """Optional values whose null means a value (the derivative is at that value)."""
 
 DEGENERATE_TOL = 1e-2

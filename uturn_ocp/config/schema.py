@@ -21,6 +21,7 @@ from pydantic import BaseModel, Field
 
 from .frozen import _Frozen
 from .manoeuvres import AnyManoeuvre
+from .suspension import Suspension
 
 
 Fraction = Annotated[float, Field(gt=0, lt=1)]
@@ -74,7 +75,8 @@ class Brakes(_Frozen):
 
 
 class Vehicle(_Frozen):
-    """Rigid chassis, no Ackermann, rigid suspension (the paper's car); aero, rolling
+    """Rigid chassis, no Ackermann, rigid suspension (the paper's car; ``suspension`` gives the
+    roll model its own); aero, rolling
     resistance, powertrain and brakes act only in the free-speed manoeuvres."""
 
     mass: Annotated[float, Field(ge=50, le=5000)] = Field(description="m, total mass [kg]")
@@ -103,6 +105,9 @@ class Vehicle(_Frozen):
         default=None, description="drive (required by the free-speed manoeuvres) [-]")
     brakes: Optional[Brakes] = Field(
         default=None, description="brakes (required by the free-speed manoeuvres) [-]")
+    suspension: Optional[Suspension] = Field(
+        default=None, description="springs, bars, dampers and roll centres (required by the "
+        "models with roll: four_wheel_roll) [-]")
 
     @property
     def aero_cp_height(self) -> float:

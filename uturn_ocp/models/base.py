@@ -22,6 +22,7 @@ import numpy as np
 
 from .blocks import G, WHEELS, chassis, lateral_acceleration, slip_angles
 from .layout import Entry, Layout
+from .suspension import front_share
 from .tyres import TyreModel
 
 STATES = Layout.of(
@@ -44,8 +45,9 @@ CHASSIS_PARAMS = Layout.of(
     Entry("h", "m", "CG height", source="vehicle.cg_height"),
     Entry("tf", "m", "front track", source="vehicle.track_front"),
     Entry("tr", "m", "rear track", source="vehicle.track_rear"),
-    Entry("lambda_f", "-", "front share of the lateral load transfer (null: w_f)",
-          source="vehicle.load_transfer_front", derive=lambda problem: problem.vehicle.lambda_f),
+    Entry("lambda_f", "-", "front share of the lateral load transfer (null: the "
+          "suspension's steady split, else w_f)", source="vehicle.load_transfer_front",
+          derive=front_share),
 )
 """The rigid chassis every model shares (the free-speed models too)."""
 STEER_PARAMS = Layout.of(

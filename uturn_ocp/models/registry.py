@@ -10,7 +10,8 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..config.errors import ArgumentError
-from . import bicycle, bicycle_free, four_wheel, four_wheel_free, point_mass
+from ..config.schema import value_at
+from . import bicycle, bicycle_free, four_wheel, four_wheel_free, four_wheel_roll, point_mass
 from .base import VehicleModel
 from .tyres import TyreModel
 
@@ -27,6 +28,9 @@ class ModelInfo:
     speed: str = "constant"
     """constant: the paper's constant-speed chassis (the ``uturn``); free: speed a state, in
     road coordinates (the free-speed manoeuvres)."""
+    requires: tuple[str, ...] = ()
+    """The optional problem sections it reads (``vehicle.suspension``): a problem without
+    them is refused for this model (:func:`check_requires`)."""
 
 
 _MODELS: dict[str, ModelInfo] = {}
@@ -37,13 +41,15 @@ PAIR = ("bicycle", "four_wheel")
 R_eff over the first's."""
 FREE_PAIR = ("bicycle_free", "four_wheel_free")
 """The same comparison at free speed: what ``--model both`` solves for a free-speed manoeuvre."""
-BUNDLED = PAIR + FREE_PAIR + ("point_mass_free",)
+BUNDLED = PAIR + FREE_PAIR + ("four_wheel_roll", "point_mass_free")
 
 
 def register(name: str, build: Callable[[TyreModel], VehicleModel], label: str, colour: str,
-             description: str = "", speed: str = "constant") -> ModelInfo:
-    """Add (or replace) a model under ``name`` (``speed``: constant or free)."""
-    info = ModelInfo(name, build, label, colour, description, speed)
+             description: str = "", speed: str = "constant",
+             requires: tuple[str, ...] = ()) -> ModelInfo:
+    """Add (or replace) a model under ``name`` (``speed``: constant or free; ``requires``:
+    the optional sections it reads)."""
+    info = ModelInfo(name, build, label, colour, description, speed, tuple(requires))
     _MODELS[name] = info
     return info
 
@@ -65,12 +71,30 @@ def pair(speed: str) -> tuple[str, str]:
     return FREE_PAIR if speed == "free" else PAIR
 
 
+def defaults(speed: str, problem) -> tuple[str, ...]:
+    """The models ``--model both`` solves: the pair of the manoeuvre's kind, then every
+    bundled model of that kind whose optional sections (``requires``) the problem gives
+    (the roll model when there is a ``vehicle.suspension``)."""
+    more = tuple(n for n in BUNDLED if n not in pair(speed) and _MODELS[n].speed == speed
+                 and _MODELS[n].requires
+                 and all(value_at(problem, key) is not None for key in _MODELS[n].requires))
+    return pair(speed) + more
+
+
 def check_speed(name: str, speed: str, manoeuvre: str) -> None:
     """An ArgumentError unless model ``name`` is of the kind the manoeuvre needs."""
     if info(name).speed != speed:
         fitting = [n for n in names() if _MODELS[n].speed == speed]
         raise ArgumentError("model", name, f"manoeuvre {manoeuvre!r} needs a model of "
                             f"{speed} speed: one of {tuple(fitting)}")
+
+
+def check_requires(name: str, problem) -> None:
+    """An ArgumentError unless ``problem`` has every section model ``name`` reads."""
+    for key in info(name).requires:
+        if value_at(problem, key) is None:
+            raise ArgumentError("model", name, f"needs the problem's {key} section, which "
+                                f"{problem.name!r} does not have ({info(name).description})")
 
 
 def info(name: str) -> ModelInfo:
@@ -94,6 +118,9 @@ register("bicycle", bicycle.build, "bicycle", "tab:blue",
          "single track: each axle's tyres at their static load")
 register("four_wheel", four_wheel.build, "four-wheel", "tab:orange",
          "four tyres with steady lateral load transfer")
+register("four_wheel_roll", four_wheel_roll.build, "four-wheel, roll", "tab:green",
+         "four tyres with the lateral load transfer timed by the suspension's roll",
+         requires=("vehicle.suspension",))
 register("bicycle_free", bicycle_free.build, "bicycle", "tab:blue",
          "free speed, single track: longitudinal transfer and downforce, no lateral transfer",
          speed="free")

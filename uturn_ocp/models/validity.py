@@ -1,7 +1,8 @@
 """Whether a schema-valid problem describes a car the models can drive.
 
 The schema (``config``) checks types and ranges key by key; what needs the models' physics is
-checked here: a combined-slip model with a lateral law it cannot weight, and a grip curve
+checked here: a combined-slip model with a lateral law it cannot weight, a suspension that
+does not hold the car up (``suspension.check``), and a grip curve
 that is not positive, increasing and concave over the loads the car can reach in its
 manoeuvre (0 < F_z <= ``max_wheel_load``, which the manoeuvre gives; each curve checks
 itself, ``GripCurve.check``). Such an error involves several keys (the car's mass and weight
@@ -15,6 +16,7 @@ from typing import Any, Mapping
 
 from ..config.errors import ProblemError
 from ..config.schema import Problem
+from . import suspension
 from .tyres import COMBINED, TyreModel
 
 
@@ -28,6 +30,7 @@ def check(problem: Problem, max_wheel_load: float, source: str = "<problem>",
     changed = list(overrides or ())
     try:
         _check_combined(problem)
+        suspension.check(problem, changed)
         TyreModel.of(problem.tyre).grip_curve.check(problem, max_wheel_load, changed)
     except ProblemError as exc:
         blamed = exc.path in changed

@@ -6,7 +6,7 @@ import csv
 import io
 from pathlib import Path
 
-from ..analysis.results import radius_ratio
+from ..analysis.results import radius_ratio, ratios
 from ..output import dumps, write_run
 
 
@@ -14,7 +14,10 @@ def report(problem_name: str, results: dict, verifications: dict | None = None,
            overrides: dict | None = None) -> dict:
     """The one JSON object the command line prints and writes: ``{"problem": NAME,
     "overrides": {key: value}, "results": {model: metrics}, "radius_ratio": R,
-    "trajectory_columns": {model: {column: unit}}}`` (the columns of the trajectory CSVs).
+    "ratios": {model: ...}, "trajectory_columns": {model: {column: unit}}}`` (``radius_ratio``
+    the four-wheel over the bicycle R_eff; ``ratios`` each further model's R_eff and T over
+    the bicycle's and the four-wheel model's, ``analysis.results.ratios``; the columns of the
+    trajectory CSVs).
 
     ``verifications``: {model: analysis.verify.Verification}; each one is added to its
     model's metrics as ``"verification"``. ``overrides``: the values changed from the file.
@@ -23,7 +26,7 @@ def report(problem_name: str, results: dict, verifications: dict | None = None,
     for name, v in (verifications or {}).items():
         out[name]["verification"] = v.as_dict()
     return {"problem": problem_name, "overrides": dict(overrides or {}), "results": out,
-            "radius_ratio": radius_ratio(results),
+            "radius_ratio": radius_ratio(results), "ratios": ratios(results),
             "trajectory_columns": {name: r.units for name, r in results.items() if r.units}}
 
 

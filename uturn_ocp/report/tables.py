@@ -6,6 +6,7 @@ import math
 from typing import Callable
 
 from ..models import PAIR, G
+from ..analysis.results import ratios
 from ..models.registry import FREE_PAIR
 
 NO_VALUE = "—"
@@ -129,6 +130,12 @@ def solve_table(name: str, results: dict, ratio: float | None,
     if b is not None and f is not None and b.success and f.success:
         lines.append(f"\nfour-wheel / bicycle time ratio: {f.final_time / b.final_time:.4f} "
                      f"(the four-wheel model is {f.final_time - b.final_time:+.3f} s)")
+    for model, entry in ratios(results).items():
+        parts = [f"{what} {entry[f'{what}_to_{to}']:.4f} to the {to.replace('_', '-')}"
+                 for what in ("radius", "time") for to in ("bicycle", "four_wheel")
+                 if entry[f"{what}_to_{to}"] is not None]
+        if parts:
+            lines.append(f"{model}: " + ", ".join(parts))
     return "\n".join(lines)
 
 

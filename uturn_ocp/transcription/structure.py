@@ -37,6 +37,7 @@ class Structure:
         t = problem.transcription
         structure = manoeuvre(problem)
         registry.check_speed(model, structure.speed, structure.name)
+        registry.check_requires(model, problem)
         return cls(model, TyreModel.of(problem.tyre), structure,
                    DirectCollocation(t.scheme, t.degree, intervals or t.intervals))
 

@@ -1,0 +1,153 @@
+"""The four-wheel model with roll (models/four_wheel_roll.py, models/suspension.py): its steady
+turn is the quasi-static model's with the suspension's split, its roll dynamics are the
+closed-form second-order system, and a stiff suspension gives the quasi-static optimum."""
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+import uturn_ocp as uo
+from uturn_ocp.analysis.integrate import simulate
+from uturn_ocp.models import TyreModel, registry, steady_state
+from uturn_ocp.models.blocks import G
+from uturn_ocp.models.suspension import (front_share, roll_damping, roll_steady, roll_stiffness,
+                                         sprung_mass, values)
+
+ROLL = "four_wheel_roll"
+
+
+@pytest.fixture(scope="module")
+def problem():
+    return uo.load_problem("problems/nvf_roll.yaml")
+
+
+def _model(problem, name=ROLL):
+    return registry.build(name, TyreModel.of(problem.tyre))
+
+
+def _closed_form(q):
+    """(omega_n [rad/s], zeta [-]) of phi'' I + C phi' + (K - m_s g h') phi = m_s h' a_y."""
+    m_s, _, h_s, h_ra = sprung_mass(q)
+    arm = h_s - h_ra
+    K, C = sum(roll_stiffness(q)), sum(roll_damping(q))
+    inertia = q["Ixs"] + m_s * arm ** 2
+    stiffness = K - m_s * G * arm
+    return math.sqrt(stiffness / inertia), C / (2 * math.sqrt(stiffness * inertia))
+
+
+def test_the_steady_turn_is_the_quasi_static_one_with_the_suspensions_split(problem):
+    """On a steady circle the roll model's loads are the quasi-static model's with lambda_f and
+    the CG height of the closed form (roll_steady): the a_y limits agree to 1e-9, and the roll
+    angle is the roll gradient times a_y."""
+    rolling = steady_state.numerical(problem, _model(problem))
+    gradient, lam, h_eq = roll_steady(values(problem))
+    rigid = steady_state.numerical(
+        uo.override(problem, {"vehicle.load_transfer_front": float(lam),
+                              "vehicle.cg_height": float(h_eq)}), _model(problem, "four_wheel"))
+    assert rolling.success and rigid.success
+    assert rolling.ay == pytest.approx(rigid.ay, rel=1e-9)
+    assert rolling.Fz == pytest.approx(rigid.Fz, rel=1e-8)
+    assert rolling.values["phi"] == pytest.approx(gradient * rolling.ay, rel=1e-9)
+    assert abs(rolling.values["phi_rate"]) < 1e-12
+    # FS-typical: the bundled suspension's roll gradient, 0.78 deg/g, stated in the file
+    assert math.degrees(gradient * G) == pytest.approx(0.78, abs=0.005)
+
+
+def test_the_quasi_static_model_takes_the_suspensions_split(problem):
+    """With a suspension and no vehicle.load_transfer_front, the quasi-static models split
+    the transfer as the suspension does in a steady turn; a given value wins."""
+    lam = roll_steady(values(problem))[1]
+    assert front_share(problem) == pytest.approx(lam, rel=1e-15) and abs(lam - 0.42) > 0.01
+    model = _model(problem, "four_wheel")
+    assert model.p.unpack(model.param_values(problem))["lambda_f"] == pytest.approx(lam)
+    given = uo.override(problem, {"vehicle.load_transfer_front": 0.5})
+    assert front_share(given) == 0.5
+    assert front_share(uo.load_problem()) == 0.42  # no suspension: w_f
+
+
+def test_the_linearised_roll_is_the_closed_form_oscillator(problem):
+    """The eigenvalues of the roll states' Jacobian (a_y held) give the natural frequency and
+    damping ratio of the closed form to 1e-6, for the bundled car and a softer, lightly damped
+    one."""
+    model = _model(problem)
+    x, z = ca.SX.sym("x", model.x.size), ca.SX.sym("z", model.z.size)
+    p = ca.SX.sym("p", model.p.size)
+    xdot = model.f(x=x, u=ca.DM.zeros(model.u.size), z=z, p=p)["xdot"]
+    roll = [model.x.index("phi"), model.x.index("phi_rate")]
+    jac = ca.Function("J", [x, z, p], [ca.jacobian(xdot[roll], x[roll])])
+    for changes in ({}, {"vehicle.suspension.anti_roll_front": 0.0,
+                         "vehicle.suspension.anti_roll_rear": 0.0,
+                         "vehicle.suspension.damping_front": 300.0,
+                         "vehicle.suspension.damping_rear": 300.0}):
+        case = uo.override(problem, changes)
+        values_ = model.param_values(case)
+        J = np.asarray(jac(np.zeros(model.x.size), np.zeros(model.z.size), values_))
+        eig = np.linalg.eigvals(J)
+        omega_n = math.sqrt(abs(np.prod(eig)))
+        zeta = -np.sum(eig).real / (2 * omega_n)
+        expected = _closed_form(model.p.unpack(values_))
+        assert omega_n == pytest.approx(expected[0], rel=1e-6)
+        assert zeta == pytest.approx(expected[1], rel=1e-6)
+
+
+@pytest.mark.slow
+def test_a_step_steer_overshoots_as_the_damping_ratio_predicts(problem):
+    """A step steer re-integrated with IDAS on a soft, lightly damped suspension (1.2 Hz,
+    zeta = 0.2; a_y settles in a fraction of the roll period): the roll angle overshoots its
+    steady value by exp(-pi zeta / sqrt(1 - zeta^2)) = 0.527 to within 5 % (measured 0.535:
+    a_y's own rise is not a step), and settles at the roll gradient times the steady a_y."""
+    q0 = values(problem)
+    m_s, _, h_s, h_ra = sprung_mass(q0)
+    arm = h_s - h_ra
+    inertia = q0["Ixs"] + m_s * arm ** 2
+    omega = 2 * math.pi * 1.2
+    K = omega ** 2 * inertia + m_s * G * arm  # springs only, no bar
+    k_w = K / (q0["tf"] ** 2 / 2 + q0["tr"] ** 2 / 2)
+    c_w = 2 * 0.2 * math.sqrt((K - m_s * G * arm) * inertia) / (q0["tf"] ** 2 / 2
+                                                                  + q0["tr"] ** 2 / 2)
+    soft = uo.override(problem, {
+        "vehicle.suspension.anti_roll_front": 0.0, "vehicle.suspension.anti_roll_rear": 0.0,
+        "vehicle.suspension.wheel_rate_front": k_w, "vehicle.suspension.wheel_rate_rear": k_w,
+        "vehicle.suspension.damping_front": c_w, "vehicle.suspension.damping_rear": c_w})
+    model = _model(soft)
+    q = model.p.unpack(model.param_values(soft))
+    omega_n, zeta = _closed_form(q)
+    assert omega_n == pytest.approx(omega, rel=1e-9) and zeta == pytest.approx(0.2, rel=1e-9)
+    ramp, T = 0.01, 8.0  # steer 0.05 rad in 10 ms, then held
+    t_mesh = np.r_[0.0, ramp, np.linspace(ramp, T, 800)[1:]]
+    rates = np.r_[0.05 / ramp, np.zeros(t_mesh.size - 2)]
+    sim = simulate(model, model.param_values(soft), t_mesh, {"delta_rate": rates}, substeps=4)
+    assert sim.success, sim.message
+    phi, ay = sim["phi"], sim["ay"]
+    gradient = roll_steady(q)[0]
+    assert phi[-1] == pytest.approx(gradient * ay[-1], rel=1e-4)  # settled
+    overshoot = phi.max() / phi[-1] - 1
+    predicted = math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
+    assert overshoot == pytest.approx(predicted, rel=0.05), (overshoot, predicted)
+
+
+@pytest.mark.slow
+def test_a_stiff_suspension_turns_as_the_quasi_static_model(problem):
+    """Springs and bars x 1000, critically damped: the roll model's optimal U-turn is the
+    quasi-static model's (its split from the same suspension) within the mesh error."""
+    s = problem.vehicle.suspension
+    q = values(problem)
+    stiff = {f"vehicle.suspension.{k}": 1000 * getattr(s, k)
+             for k in ("wheel_rate_front", "wheel_rate_rear", "anti_roll_front",
+                       "anti_roll_rear")}
+    case = uo.override(problem, stiff)
+    qs = values(case)
+    _, zeta = _closed_form(qs)
+    damping = {f"vehicle.suspension.damping_{axle}": getattr(s, f"damping_{axle}") / zeta
+               for axle in ("front", "rear")}
+    case = uo.override(case, damping)
+    assert _closed_form(values(case))[1] == pytest.approx(1.0, rel=1e-9)
+    assert q["h"] == case.vehicle.cg_height
+    results = uo.solve_models(case, models=["four_wheel", ROLL], intervals=40)
+    rigid, rolling = results["four_wheel"], results[ROLL]
+    assert rigid.success and rolling.success
+    assert rolling.final_time == pytest.approx(rigid.final_time, rel=5e-4)
+    assert rolling.effective_radius == pytest.approx(rigid.effective_radius, rel=5e-4)

@@ -1,0 +1,48 @@
+"""Four-wheel model with load transfer through the suspension: the sprung mass rolls.
+
+The lateral load transfer is the quasi-static model's, but timed: the part through the roll
+centres and the unsprung masses acts at once, the elastic part through the roll angle phi and
+rate (springs, anti-roll bars, dampers: ``suspension.roll_load_transfer``), and phi follows a_y
+through the roll equation (``suspension.roll_acceleration``). In a steady turn it is the
+quasi-static four-wheel model with the front share and CG height of ``suspension.roll_steady``.
+docs/model.md §15 states the equations. The suspension comes from ``vehicle.suspension``.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from .base import SLIP, WHEEL_LOAD, VehicleModel, constant_speed
+from .blocks import static_loads
+from .layout import Entry, Layout
+from .suspension import PARAMS, roll_acceleration, roll_load_transfer
+from .tyres import TyreModel
+
+STATES = Layout.of(
+    Entry("phi", "rad", "roll angle of the sprung mass (> 0: towards the right)", nominal=0.02),
+    Entry("phi_rate", "rad/s", "roll rate of the sprung mass", nominal=0.2),
+)
+"""The roll states, after the planar chassis' (each 0 at the start of a run)."""
+
+
+def loads(ay, x, q):
+    """(F_zfl, F_zfr, F_zrl, F_zrr) [N]: the static loads with the timed lateral transfer."""
+    Nf, Nr = static_loads(q)
+    dFf, dFr = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
+    return ca.vertcat(Nf - dFf, Nf + dFf, Nr - dFr, Nr + dFr)
+
+
+def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
+    """Loads through the suspension; each tyre's force at its own load [N]."""
+    Fz = loads(ay, x, q)
+    Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),
+                    tyre.force(alpha_r, Fz[2], q), tyre.force(alpha_r, Fz[3], q))
+    return Fz, Fy
+
+
+def rates(x, ay, q) -> dict:
+    return {"phi": x["phi_rate"], "phi_rate": roll_acceleration(x["phi"], x["phi_rate"], ay, q)}
+
+
+def build(tyre: TyreModel) -> VehicleModel:
+    return constant_speed("four_wheel_roll", tyre, wheel_forces, (SLIP, WHEEL_LOAD), STATES,
+                          rates, PARAMS)

@@ -1,0 +1,173 @@
+"""The suspension: the sprung mass rolling on springs, anti-roll bars and dampers about the
+axis through the roll centres, and the lateral load transfer that follows, part at once
+(through the roll centres and the unsprung masses) and part through the roll (docs/model.md
+§15). Pure functions of a parameter mapping ``q`` (``PARAMS`` and the chassis' ``m``, ``wf``,
+``L``, ``h``, ``tf``, ``tr``; SI units), on floats and CasADi symbols alike, as ``blocks``.
+"""
+from __future__ import annotations
+
+from ..config.errors import ProblemError
+from .blocks import G, cg_distances
+from .layout import Entry, Layout
+
+
+def _key(key: str, symbol: str, unit: str, description: str) -> Entry:
+    return Entry(symbol, unit, description, source=f"vehicle.suspension.{key}")
+
+
+PARAMS = Layout.of(
+    _key("unsprung_mass_front", "m_uf", "kg", "unsprung mass, front axle"),
+    _key("unsprung_mass_rear", "m_ur", "kg", "unsprung mass, rear axle"),
+    _key("unsprung_cg_height", "h_u", "m", "height of the unsprung CG"),
+    _key("roll_centre_front", "h_rcf", "m", "front roll-centre height"),
+    _key("roll_centre_rear", "h_rcr", "m", "rear roll-centre height"),
+    _key("wheel_rate_front", "k_wf", "N/m", "front wheel rate"),
+    _key("wheel_rate_rear", "k_wr", "N/m", "rear wheel rate"),
+    _key("anti_roll_front", "K_bf", "N m/rad", "front anti-roll bar"),
+    _key("anti_roll_rear", "K_br", "N m/rad", "rear anti-roll bar"),
+    _key("damping_front", "c_wf", "N s/m", "front wheel damping"),
+    _key("damping_rear", "c_wr", "N s/m", "rear wheel damping"),
+    _key("roll_inertia", "Ixs", "kg m^2", "roll inertia of the sprung mass"),
+)
+"""The suspension's parameters, each from its ``vehicle.suspension`` key."""
+CHASSIS_KEYS = {"m": "vehicle.mass", "wf": "vehicle.weight_front", "L": "vehicle.wheelbase",
+                "h": "vehicle.cg_height", "tf": "vehicle.track_front",
+                "tr": "vehicle.track_rear"}
+"""The chassis values the suspension's formulas read, by their YAML keys."""
+
+
+def values(problem) -> dict:
+    """``q`` of ``problem``'s suspension and chassis (numeric), for the closed forms."""
+    q = PARAMS.unpack(PARAMS.values(problem))
+    for name, key in CHASSIS_KEYS.items():
+        node = problem
+        for part in key.split("."):
+            node = getattr(node, part)
+        q[name] = node
+    return q
+
+
+def front_share(problem) -> float:
+    """lambda_f the quasi-static models use [-]: ``vehicle.load_transfer_front`` if given,
+    else, for a car with a ``vehicle.suspension``, its steady split (:func:`roll_steady`: the
+    quasi-static model of the same car), else w_f (each axle transfers its own share)."""
+    v = problem.vehicle
+    if v.load_transfer_front is not None or v.suspension is None:
+        return v.lambda_f
+    return float(roll_steady(values(problem))[1])
+
+
+def sprung_mass(q):
+    """(m_s, a_s, h_s, h_ra): the sprung mass [kg], its CG's distance behind the front axle
+    [m] and height [m], and the height of the roll axis (the line through the two roll
+    centres) under that CG [m]. The unsprung masses ``m_uf``, ``m_ur`` sit on the axles at
+    height ``h_u``; the whole car's CG is (a, h) (``cg_distances``, ``h``)."""
+    m_u = q["m_uf"] + q["m_ur"]
+    m_s = q["m"] - m_u
+    a, _ = cg_distances(q)
+    a_s = (q["m"] * a - q["m_ur"] * q["L"]) / m_s
+    h_s = (q["m"] * q["h"] - m_u * q["h_u"]) / m_s
+    h_ra = q["h_rcf"] + (q["h_rcr"] - q["h_rcf"]) * a_s / q["L"]
+    return m_s, a_s, h_s, h_ra
+
+
+def roll_stiffness(q):
+    """(K_f, K_r): each axle's roll stiffness, springs and anti-roll bar, at the wheels
+    [N m/rad]: K_i = k_wi t_i^2 / 2 + K_bi."""
+    return (q["k_wf"] * q["tf"] ** 2 / 2 + q["K_bf"], q["k_wr"] * q["tr"] ** 2 / 2 + q["K_br"])
+
+
+def roll_damping(q):
+    """(C_f, C_r): each axle's roll damping [N m s/rad]: C_i = c_wi t_i^2 / 2."""
+    return q["c_wf"] * q["tf"] ** 2 / 2, q["c_wr"] * q["tr"] ** 2 / 2
+
+
+def roll_acceleration(phi, phi_rate, ay, q):
+    """d^2 phi / dt^2 [rad/s^2] of the sprung mass rolling about the roll axis (small roll;
+    phi > 0 rolls towards the right, the outside of a left turn at a_y > 0):
+    (I_xs + m_s h'^2) phi'' = m_s h' (a_y + g phi) - K phi - C phi', h' = h_s - h_ra the roll
+    arm, K and C the two axles' sums. The lateral shift of the sprung CG (g phi) adds to the
+    moment; its effect on a_y and the inertia coupling with yaw are neglected."""
+    m_s, _, h_s, h_ra = sprung_mass(q)
+    arm = h_s - h_ra
+    (K_f, K_r), (C_f, C_r) = roll_stiffness(q), roll_damping(q)
+    moment = m_s * arm * (ay + G * phi) - (K_f + K_r) * phi - (C_f + C_r) * phi_rate
+    return moment / (q["Ixs"] + m_s * arm ** 2)
+
+
+def roll_load_transfer(phi, phi_rate, ay, q):
+    """(dF_zf, dF_zr): load gained by each outer (lost by each inner) tyre [N], per axle i
+    (dF_zi t_i = geometric + unsprung + elastic): the sprung mass' share on the axle through
+    its roll centre m_si a_y h_rci (m_sf = m_s b_s / L, at once), the unsprung mass' m_ui a_y
+    h_u (at once) and the suspension's moment K_i phi + C_i phi' (through the roll)."""
+    m_s, a_s, _, _ = sprung_mass(q)
+    (K_f, K_r), (C_f, C_r) = roll_stiffness(q), roll_damping(q)
+    front = (m_s * (q["L"] - a_s) / q["L"] * ay * q["h_rcf"] + q["m_uf"] * ay * q["h_u"]
+             + K_f * phi + C_f * phi_rate)
+    rear = (m_s * a_s / q["L"] * ay * q["h_rcr"] + q["m_ur"] * ay * q["h_u"]
+            + K_r * phi + C_r * phi_rate)
+    return front / q["tf"], rear / q["tr"]
+
+
+def roll_steady(q):
+    """The steady roll per lateral acceleration (the roll gradient) phi / a_y [rad s^2/m] and
+    the quasi-static model with the same steady loads, (lambda_f, h_eq): its front share of
+    the transfer and the CG height whose m a_y h_eq is the total (the sprung CG's lateral
+    shift makes h_eq > h). Closed forms: phi / a_y = m_s h' / (K - m_s g h'),
+    dF_zi t_i / a_y = m_si h_rci + m_ui h_u + K_i phi / a_y."""
+    m_s, a_s, h_s, h_ra = sprung_mass(q)
+    arm = h_s - h_ra
+    K_f, K_r = roll_stiffness(q)
+    gradient = m_s * arm / (K_f + K_r - m_s * G * arm)
+    front = m_s * (q["L"] - a_s) / q["L"] * q["h_rcf"] + q["m_uf"] * q["h_u"] + K_f * gradient
+    rear = m_s * a_s / q["L"] * q["h_rcr"] + q["m_ur"] * q["h_u"] + K_r * gradient
+    return gradient, front / (front + rear), (front + rear) / q["m"]
+
+
+MIN_SPRUNG_SHARE = 0.5
+"""The sprung mass is at least this share of the car's [-] (an FS car's unsprung masses are
+about 15 % of it)."""
+
+
+def check(problem, changed=()) -> None:
+    """A ProblemError unless the suspension makes a car that stands: the unsprung masses
+    leave a sprung mass of at least MIN_SPRUNG_SHARE of the car, its CG above the ground and
+    between the axles, and the roll stiffness exceeds the sprung mass' gravity moment about
+    the roll axis (m_s g h' per radian). The key named is an overridden one (``changed``) if
+    one is involved."""
+    if problem.vehicle.suspension is None:
+        return
+    q = values(problem)
+    base = "vehicle.suspension."
+
+    def blame(keys, value_of, allowed):
+        key = next((k for k in keys if k in changed), keys[0])
+        raise ProblemError(key, value_of(key), allowed)
+
+    def value(key):
+        node = problem
+        for part in key.split("."):
+            node = getattr(node, part)
+        return node
+
+    masses = (base + "unsprung_mass_front", base + "unsprung_mass_rear", "vehicle.mass")
+    if q["m_uf"] + q["m_ur"] > (1 - MIN_SPRUNG_SHARE) * q["m"]:
+        blame(masses, value, f"must leave a sprung mass of at least {MIN_SPRUNG_SHARE:g} of "
+              f"the car: unsprung masses {q['m_uf']:.6g} + {q['m_ur']:.6g} kg together at most "
+              f"{(1 - MIN_SPRUNG_SHARE) * q['m']:.6g} kg (vehicle.mass = {q['m']:.6g} kg)")
+    m_s, a_s, h_s, h_ra = sprung_mass(q)
+    if not 0 < a_s < q["L"]:
+        blame(masses, value, f"must put the sprung mass' CG between the axles: it is "
+              f"{a_s:.6g} m behind the front axle (wheelbase {q['L']:.6g} m)")
+    if h_s <= 0:
+        blame((base + "unsprung_cg_height", "vehicle.cg_height") + masses, value,
+              f"must leave the sprung mass' CG above the ground: h_s = {h_s:.6g} m (the CG "
+              f"height {q['h']:.6g} m less the unsprung masses at {q['h_u']:.6g} m)")
+    K = sum(roll_stiffness(q))
+    gravity = m_s * G * (h_s - h_ra)
+    if K <= gravity:
+        stiffness = tuple(base + k for k in ("wheel_rate_front", "wheel_rate_rear",
+                                             "anti_roll_front", "anti_roll_rear"))
+        blame(stiffness, value, f"must give a roll stiffness K (k_w t^2 / 2 per axle plus the "
+              f"bars) above the sprung mass' gravity moment m_s g h' = {gravity:.6g} N m/rad, "
+              f"or the body falls over: K = {K:.6g} N m/rad")
