@@ -50,6 +50,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_solve(sub)
     _add_sweep(sub)
     _add_convergence(sub)
+    _add_tyre(sub)
     return parser
 
 
@@ -373,3 +374,35 @@ def _convergence(args) -> int:
         print(f"{model}: N={level.intervals}: solver did not converge: {level.status}",
               file=sys.stderr)
     return EXIT_SOLVER if failed else EXIT_OK
+
+
+# --- tyre -------------------------------------------------------------------------------------
+
+def _add_tyre(sub) -> None:
+    s = sub.add_parser("tyre", help="summarise and plot a Magic Formula 6.1/6.2 tyre (.tir)",
+                       description="Read a .tir strictly (docs/tyres.md) and print the peak "
+                       "friction, stiffnesses, load sensitivity and peak slips; --plot draws "
+                       "the curves.")
+    s.add_argument("tir", type=Path, help="tyre property file (.tir, FITTYP 61 or 62, SI units)")
+    s.add_argument("--plot", type=Path, metavar="OUT.png", help="write the curves to this PNG")
+    s.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    s.set_defaults(run=_tyre)
+
+
+def _tyre(args) -> int:
+    from .config.tir import read_tir
+    from .report.tyres import summary, tyre_table
+
+    tir = read_tir(args.tir)
+    data = summary(tir)
+    if args.plot is not None:
+        from .report.tyre_plots import write_tyre_figure
+        write_tyre_figure(tir, args.plot)
+        data["plot"] = str(args.plot)
+    if args.json:
+        print(dumps(data))
+    else:
+        print(tyre_table(data))
+        if args.plot is not None:
+            print(f"\nwrote {args.plot}")
+    return EXIT_OK

@@ -219,6 +219,18 @@ def slip_stiffness(Fz, p: Mapping, pressure=None):
     return longitudinal_terms(0.0, Fz, 0.0, p, pressure)["Kxk"]
 
 
+def peak_slip_ratio(Fz, p: Mapping, pressure=None):
+    """The slip ratio kappa > 0 [-] of the peak F_x0 at zero camber, per load: where
+    C_x atan(...) of 4.E9 reaches pi/2 (needs 1 < C_x < 2 and E_x < 1), with E_x on the
+    kappa_x > 0 branch, kappa = x / |B_x| - S_Hx (4.E10)."""
+    t = longitudinal_terms(0.0, Fz, 0.0, p, pressure)
+    m = t["m"]
+    dfz, _, _ = normalised(_numeric(Fz), p, pressure)
+    E = (p["PEX1"] + p["PEX2"] * dfz + p["PEX3"] * dfz ** 2) * (1 - p["PEX4"]) * p["LEX"]
+    x = _peak_argument(m, t["C"], E)
+    return x / m.sqrt(t["B"] * t["B"]) - t["SH"]
+
+
 # --- combined slip (4.E50-4.E67) ---------------------------------------------------------------
 
 def weight_x(alpha, kappa, Fz, gamma, p: Mapping):
