@@ -307,7 +307,8 @@ def _checked(sections, lines, source: str, last: int) -> TirFile:
         known = REFUSED_FITTYPES.get(int(fittyp)) if isinstance(fittyp, float) \
             and fittyp.is_integer() else None
         what = f" ({known}: its equations are not implemented)" if known else ""
-        raise ProblemError(where("MODEL", "FITTYP"), fittyp, "must be 61 (MF 6.1) or 62 (MF "
+        shown = int(fittyp) if isinstance(fittyp, float) and fittyp.is_integer() else fittyp
+        raise ProblemError(where("MODEL", "FITTYP"), shown, "must be 61 (MF 6.1) or 62 (MF "
                            f"6.2){what}", source)
 
     for section, keys in REQUIRED.items():
