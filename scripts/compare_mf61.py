@@ -102,7 +102,7 @@ def write(path: Path, rows: list[dict]) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--tyredyn", type=Path, required=True, help="a TyreDyn v0.1.0 checkout")
     ap.add_argument("--write", type=Path, help="store TyreDyn's values in this CSV")
     ap.add_argument("--tol", type=float, default=1e-6)

@@ -118,6 +118,12 @@ def test_comments_quotes_and_units_are_read():
     assert tir.model == "MF 6.1" and tir.value("MODEL", "TYRESIDE") == "LEFT"
 
 
+def test_mf62_and_crlf_line_ends_are_read():
+    text = FS_TEXT.replace("= 61 ", "= 62 ").replace("\n", "\r\n")
+    tir = parse_tir(text, "mf62.tir")
+    assert tir.model == "MF 6.2" and tir.coefficients() == read_tir(FS).coefficients()
+
+
 def test_pressure_terms_are_optional_and_zero():
     text = "\n".join(line for line in FS_TEXT.splitlines()
                      if not line.startswith(("PPX", "PPY"))) + "\n"

@@ -1,5 +1,6 @@
 """What the user reads: tables (``tables``), files (``exports``) and figures (``plots``,
-``sweep_plots``; matplotlib is imported only by the plotting modules)."""
+``sweep_plots``; matplotlib is imported only by the plotting modules); a ``.tir`` tyre's
+summary (``tyres``) and curves (``tyre_plots``)."""
 from ..models import WHEELS
 from .exports import report, trajectory_csv, write_convergence, write_solve
 from .tables import (convergence_table, disagreements, extras_table, sensitivity_table,
