@@ -19,8 +19,8 @@ What is checked:
   bar or psi is converted to pascals (it enters only NOMPRES, INFLPRES and the pressure
   range);
 - ``[MODEL] FITTYP``: 61 (MF 6.1) or 62 (MF 6.2, whose force equations are those of 6.1).
-  FITTYP 6 and 21 mark the MF-Tyre 5.2 / PAC2002 equations (another camber model: PHY3,
-  PVY3 on gamma, LGAY) and are refused, as is any other;
+  FITTYP 6 and 21 mark the MF-Tyre 5.2 / PAC2002 equations (MFeval reads both as MF 5.2:
+  another camber model, PHY3, PVY3 on gamma, LGAY) and are refused, as is any other;
 - in the coefficient sections (:data:`COEFFICIENTS`) every key is an MF 6.1/6.2 coefficient
   and every one the force equations use is present (:data:`REQUIRED`; the pressure terms
   PPX*, PPY* may be absent and are then 0: no pressure effect), and LMUV is 0 (the
