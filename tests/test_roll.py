@@ -151,3 +151,18 @@ def test_a_stiff_suspension_turns_as_the_quasi_static_model(problem):
     assert rigid.success and rolling.success
     assert rolling.final_time == pytest.approx(rigid.final_time, rel=5e-4)
     assert rolling.effective_radius == pytest.approx(rigid.effective_radius, rel=5e-4)
+
+
+def test_a_rolling_model_gets_the_load_transfer_figure(problem, tmp_path):
+    """With the roll model among the results, load_transfer.png is written (roll angle, the
+    transfers, the elastic parts); without it, not."""
+    from uturn_ocp.report import plots
+    results = uo.solve_models(problem, models=["four_wheel", ROLL], intervals=12, starts=1)
+    names = [p.name for p in plots.write_all(results, tmp_path / "roll")]
+    assert "load_transfer.png" in names
+    assert (tmp_path / "roll" / "load_transfer.png").stat().st_size > 20_000
+    plain = {"four_wheel": results["four_wheel"]}
+    assert "load_transfer.png" not in [p.name for p in plots.write_all(plain, tmp_path / "p")]
+    rolled = results[ROLL].trajectory
+    # the declared transfer columns are the loads' own halves
+    assert rolled["dFz_front"] == pytest.approx(0.5 * (rolled["Fz_fr"] - rolled["Fz_fl"]))

@@ -162,7 +162,9 @@ class VehicleModel:
 
 def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
                    path_limits: tuple[PathLimit, ...], states: Layout = Layout(),
-                   rates: Callable | None = None, params: Layout = Layout()) -> VehicleModel:
+                   rates: Callable | None = None, params: Layout = Layout(),
+                   outputs: Layout = Layout(),
+                   output_values: Callable | None = None) -> VehicleModel:
     """The constant-speed planar model on the wheel loads and tyre forces of one model.
 
     ``wheel_forces(tyre, alpha_f, alpha_r, ay, q, x) -> (Fz, Fy)``, each (4,) in ``WHEELS``
@@ -171,7 +173,8 @@ def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
     declares them in ``states`` (after the planar ones, each with its nominal scale and start
     value), their time derivatives in ``rates(x, ay, q) -> {state: derivative}``, and its own
     parameters in ``params``; the steady state, the starts and the scales follow from the
-    declarations.
+    declarations. Its own outputs (after the shared ``OUTPUTS``) are ``outputs``, with their
+    values ``output_values(x, ay, q) -> {output: expression}``.
     """
     layout = STATES + states
     params = VEHICLE_PARAMS + params + tyre.params
@@ -190,11 +193,12 @@ def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
     limits = {"slip": (ca.vertcat(alpha_f, alpha_r), slip_lim), "wheel_load": (Fz, q["m"] * G)}
     h = ca.vertcat(*[limits[lim.name][0] / limits[lim.name][1] for lim in path_limits])
     h_scale = ca.vertcat(*[ca.repmat(limits[lim.name][1], lim.size, 1) for lim in path_limits])
-    y = ca.vertcat(alpha_f, alpha_r, Fz, Fy, D)
+    own_y = output_values(xs, zs["ay"], q) if outputs else {}
+    y = ca.vertcat(alpha_f, alpha_r, Fz, Fy, D, *[own_y[name] for name in outputs.names])
     f = ca.Function(name, [x, u, z, p], [xdot, alg, h, h_scale, y],
                     ["x", "u", "z", "p"], ["xdot", "alg", "h", "h_scale", "y"])
     assert not f.has_free()
-    return VehicleModel(name, tyre, layout, CONTROLS, ALGEBRAICS, params, OUTPUTS,
+    return VehicleModel(name, tyre, layout, CONTROLS, ALGEBRAICS, params, OUTPUTS + outputs,
                         tuple(path_limits), f)
 
 

@@ -14,7 +14,8 @@ import casadi as ca
 from .base import SLIP, WHEEL_LOAD, VehicleModel, constant_speed
 from .blocks import static_loads
 from .layout import Entry, Layout
-from .suspension import PARAMS, roll_acceleration, roll_load_transfer
+from .suspension import (PARAMS, roll_acceleration, roll_damping, roll_load_transfer,
+                         roll_stiffness)
 from .tyres import TyreModel
 
 STATES = Layout.of(
@@ -43,6 +44,25 @@ def rates(x, ay, q) -> dict:
     return {"phi": x["phi_rate"], "phi_rate": roll_acceleration(x["phi"], x["phi_rate"], ay, q)}
 
 
+OUTPUTS = Layout.of(
+    Entry("dFz_front", "N", "lateral load transfer per front tyre, outer gains"),
+    Entry("dFz_rear", "N", "lateral load transfer per rear tyre, outer gains"),
+    Entry("dFz_elastic_front", "N", "its elastic part, through the roll (K_f phi + C_f phi')/t_f"),
+    Entry("dFz_elastic_rear", "N", "its elastic part at the rear (K_r phi + C_r phi')/t_r"),
+)
+"""What the suspension does with the load, per axle (the rest of each transfer, its geometric
+part through the roll centre and the unsprung mass, acts at once)."""
+
+
+def transfer(x, ay, q) -> dict:
+    """The OUTPUTS: each axle's transfer per tyre and its elastic part [N]."""
+    front, rear = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
+    (K_f, K_r), (C_f, C_r) = roll_stiffness(q), roll_damping(q)
+    return {"dFz_front": front, "dFz_rear": rear,
+            "dFz_elastic_front": (K_f * x["phi"] + C_f * x["phi_rate"]) / q["tf"],
+            "dFz_elastic_rear": (K_r * x["phi"] + C_r * x["phi_rate"]) / q["tr"]}
+
+
 def build(tyre: TyreModel) -> VehicleModel:
     return constant_speed("four_wheel_roll", tyre, wheel_forces, (SLIP, WHEEL_LOAD), STATES,
-                          rates, PARAMS)
+                          rates, PARAMS, OUTPUTS, transfer)

@@ -22,6 +22,9 @@ grip_utilisation.png
 sensitivities.png
     With ``--sensitivities``: the tornado chart of the R_eff elasticities
     (``sensitivity_plots``).
+load_transfer.png
+    With a model that rolls: roll angle and each axle's lateral load transfer, its elastic
+    part dotted (``roll_plots``).
 
 Examples
 --------
@@ -43,6 +46,7 @@ from matplotlib.figure import Figure
 from ..analysis.results import Result
 from ..models import WHEELS
 from .. import output
+from .roll_plots import load_transfer_figure, rolls
 from .styles import (WHEEL_STYLE, model_colour, model_label, model_style,  # noqa: F401
                      outside_legend, wheel_style)
 
@@ -293,11 +297,12 @@ FIGURES: dict[str, Callable[[dict[str, Result]], Figure]] = {
 def pngs(results: dict[str, Result]) -> dict[str, bytes]:
     """Every figure of :data:`FIGURES` as PNG bytes, by file name ({} when no result has a
     trajectory)."""
+    extra = {}
     if any(r.sensitivities is not None for r in results.values()):
         from .sensitivity_plots import tornado_figure
-        extra = {"sensitivities.png": png(tornado_figure(results))}
-    else:
-        extra = {}
+        extra["sensitivities.png"] = png(tornado_figure(results))
+    if rolls(results):
+        extra["load_transfer.png"] = png(load_transfer_figure(results))
     if any(getattr(r, "manoeuvre", "uturn") != "uturn" for r in results.values()):
         from .free_plots import FIGURES as FREE_FIGURES  # the free-speed runs' own figures
         drawable = {n: r for n, r in results.items() if r.trajectory}

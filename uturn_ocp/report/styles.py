@@ -40,9 +40,11 @@ def wheel_style(wheel: str, points: int) -> dict:
 
 
 MODEL_LINES = ({"linestyle": "-", "linewidth": 2.6},
-               {"linestyle": "--", "linewidth": 1.6, "marker": "o", "markersize": 3.5})
-"""How the first and the second model of a figure are drawn: a thick solid line under a thin
-dashed one with markers, so two models whose lines coincide both stay visible."""
+               {"linestyle": "--", "linewidth": 1.6, "marker": "o", "markersize": 3.5},
+               {"linestyle": "-.", "linewidth": 1.0, "marker": "s", "markersize": 2.5})
+"""How the first, second and third model of a figure are drawn: a thick solid line under a
+thinner dashed one with round markers, under a thin dash-dotted one with small squares, so
+models whose lines coincide all stay visible."""
 
 
 def model_style(name: str, index: int, success: bool = True, points: int = 0) -> dict:
