@@ -31,6 +31,9 @@ from uturn_ocp.models.blocks import G  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 KEY = "vehicle.suspension."
+STARTS = 10
+"""Start points per design: with the default three the roll model misses the countersteer
+branch at some designs (zeta = 0.4: 2.6569 s against 2.6210 s with ten)."""
 
 
 def share_designs(problem, count: int) -> list[tuple[float, dict]]:
@@ -86,7 +89,7 @@ def table(problem, label: str, designs) -> str:
              "|" + "---|" * (2 + 2 * len(models))]
     for value, overrides in designs:
         case = uo.override(problem, overrides)
-        results = uo.solve_models(case)
+        results = uo.solve_models(case, starts=STARTS)
         lam = roll_steady(values(case))[1]
         cells = [f"{getattr(results[m], metric):.4f}" if results[m].success else "failed"
                  for m in models]
