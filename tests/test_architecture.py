@@ -12,7 +12,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
+import constant_mu
 import even_split
+import quarter_turn
 import uturn_ocp as uo
 from uturn_ocp import cli
 from uturn_ocp.models import TyreModel, registry
@@ -184,6 +186,168 @@ def test_an_unregistered_model_is_refused(capsys):
         uo.solve(uo.load_problem(), even_split.NAME)
 
 
+# --- a manoeuvre and a tyre law: one file and one registry call each ----------------------------
+
+def _write(tmp_path, edit) -> Path:
+    """The bundled problem as a file with ``edit(data)`` applied."""
+    import yaml
+    data = uo.load_problem().model_dump()
+    edit(data)
+    path = tmp_path / "problem.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _refusal(path, overrides=None) -> uo.ProblemError:
+    with pytest.raises(uo.ProblemError) as err:
+        uo.load_problem(path, overrides)
+    assert "\n" not in str(err.value)
+    return err.value
+
+
+@pytest.fixture
+def quarter():
+    from uturn_ocp import ocp
+    ocp.register(quarter_turn.QuarterTurn)
+    yield quarter_turn.NAME
+    ocp.unregister(quarter_turn.NAME)
+
+
+@pytest.fixture
+def constant_mu_curve():
+    from uturn_ocp.models import tyres
+    tyres.register(constant_mu.ConstantMuCurve)
+    yield constant_mu.NAME
+    tyres.unregister(constant_mu.ConstantMuCurve)
+
+
+def test_a_registered_manoeuvre_is_read_from_yaml(quarter, tmp_path):
+    """tests/quarter_turn.py's YAML class is its own, in that file; one ``ocp.register`` call
+    makes the schema take it: its keys, their bounds and units, overrides, and the usual
+    one-line refusals."""
+    from uturn_ocp import ocp
+    from uturn_ocp.config.schema import unit_of, value_at
+
+    def quarter_of(data, **keys):
+        data["manoeuvre"] = {"type": quarter, "speed": 10.0, **keys}
+
+    problem = uo.load_problem(_write(tmp_path, quarter_of))
+    assert isinstance(problem.manoeuvre, quarter_turn.QuarterTurnSection)
+    assert value_at(problem, "manoeuvre.heading_change") == pytest.approx(np.pi / 2)
+    assert unit_of("manoeuvre.heading_change") == "rad"
+    assert ocp.manoeuvre(problem) == quarter_turn.QuarterTurn()
+    turned = uo.override(problem, {"manoeuvre.heading_change": 1.0})
+    assert turned.manoeuvre.heading_change == 1.0 and turned.manoeuvre.type == quarter
+    error = _refusal(_write(tmp_path, lambda d: quarter_of(d, exit="free")))
+    assert error.path == "manoeuvre.exit"
+    assert error.allowed == "unknown key; allowed keys: type, speed, heading_change"
+    error = _refusal(_write(tmp_path, quarter_of), {"manoeuvre.heading_change": 2.0})
+    assert (error.path, error.allowed, error.source) == (
+        "manoeuvre.heading_change", "must be > 0 and <= 1.5708 rad", "<override>")
+    error = _refusal(_write(tmp_path, lambda d: d["manoeuvre"].update(type="no_such_type")))
+    assert error.allowed.endswith(", 'slalom', 'quarter_turn'")
+    # the U-turn is unchanged beside it
+    assert uo.load_problem().manoeuvre.type == "uturn"
+
+
+@pytest.mark.slow
+def test_the_quarter_turn_is_the_uturn_through_90_degrees(quarter):
+    """Physics check of the added manoeuvre: the U-turn's NLP to a 90 deg course change."""
+    data = uo.load_problem().model_dump()
+    data["manoeuvre"] = {"type": quarter, "speed": 10.0}
+    added = uo.solve(uo.config.parse(data), "bicycle", 20)
+    reference = uo.solve(uo.override(uo.load_problem(), {"manoeuvre.heading_change": np.pi / 2}),
+                         "bicycle", 20)
+    assert added.success and reference.success
+    assert added.final_time == pytest.approx(reference.final_time, rel=1e-8)
+
+
+def test_a_registered_grip_curve_is_read_from_yaml(constant_mu_curve, tmp_path):
+    """tests/constant_mu.py: one ``tyres.register`` call puts the law into GRIP_CURVES and its
+    YAML class into the schema's ``tyre.grip`` union; D = mu F_z is the linear load
+    sensitivity with k_mu = 0."""
+    from uturn_ocp.models import tyres
+
+    def grip(data, **keys):
+        data["tyre"]["grip"] = {"type": constant_mu_curve, "mu": 1.4, **keys}
+
+    problem = uo.load_problem(_write(tmp_path, grip))
+    assert isinstance(problem.tyre.grip, constant_mu.ConstantMu)
+    tyre = tyres.TyreModel.of(problem.tyre)
+    assert isinstance(tyre.grip_curve, constant_mu.ConstantMuCurve)
+    reference = tyres.linear_load_sensitivity(900.0, 1.4, 0.0, 1000.0)
+    assert float(tyre.grip(900.0, {"mu_const": 1.4})) == pytest.approx(reference)
+    error = _refusal(_write(tmp_path, lambda d: grip(d, k_mu=-0.1)))
+    assert (error.path, error.allowed) == (
+        "tyre.grip.k_mu", "unknown key; allowed keys: type, mu, longitudinal_ratio")
+    error = _refusal(_write(tmp_path, lambda d: grip(d, mu="1.4")))
+    assert (error.path, error.allowed) == ("tyre.grip.mu", "must be a number")
+    assert uo.load_problem().tyre.grip.type == "linear_load_sensitivity"
+
+
+def test_an_unregistered_manoeuvre_or_law_is_refused(tmp_path):
+    """Registration does not leak out of a test: the fixtures took them out again."""
+    from uturn_ocp import ocp
+    from uturn_ocp.config import schema
+    from uturn_ocp.models import tyres
+    assert quarter_turn.NAME not in ocp.MANOEUVRES and quarter_turn.NAME not in \
+        schema.members("manoeuvre")
+    assert constant_mu.NAME not in tyres.GRIP_CURVES and constant_mu.NAME not in \
+        schema.members("tyre.grip")
+    error = _refusal(_write(tmp_path, lambda d: d.update(manoeuvre={"type": quarter_turn.NAME,
+                                                                      "speed": 10.0})))
+    assert error.path == "manoeuvre.type" and error.allowed == (
+        "must be one of 'uturn', 'hairpin', 'skidpad', 'acceleration', 'road_file', "
+        "'lane_change', 'slalom'")
+    error = _refusal(_write(tmp_path, lambda d: d["tyre"].update(
+        grip={"type": constant_mu.NAME, "mu": 1.4})))
+    assert error.path == "tyre.grip.type" and error.allowed == (
+        "must be one of 'linear_load_sensitivity', 'table'")
+
+
+def test_a_plug_in_must_name_its_yaml_class_under_its_own_type():
+    from typing import Literal
+
+    from uturn_ocp import ocp
+    from uturn_ocp.config.frozen import _Frozen
+    from uturn_ocp.models import tyres
+
+    class Misnamed(quarter_turn.QuarterTurn):
+        name = "misnamed"  # its schema's type is still quarter_turn
+
+    with pytest.raises(uo.ArgumentError, match="Literal"):
+        ocp.register(Misnamed)
+    class OtherSection(_Frozen):
+        type: Literal["uturn"]
+
+    class Other(quarter_turn.QuarterTurn):
+        name, schema = "uturn", OtherSection  # a second class for a bundled type
+
+    with pytest.raises(uo.ArgumentError, match="already"):
+        ocp.register(Other)
+    assert "misnamed" not in ocp.MANOEUVRES and ocp.MANOEUVRES["uturn"] is UTurn
+    with pytest.raises(uo.ArgumentError, match="GripCurve, ForceLaw or CombinedModel"):
+        tyres.register(quarter_turn.QuarterTurn)
+
+
+def test_every_bundled_type_is_in_the_schema_whatever_is_imported_first():
+    """``uturn_ocp.config`` cannot import the layers that register the types, but importing
+    any module of the package first runs ``uturn_ocp/__init__.py``, which imports them all:
+    a fresh interpreter that imports only the loader loads every bundled problem."""
+    import subprocess
+    import sys
+    code = ("import uturn_ocp.config.loader as loader\n"
+            "from uturn_ocp.config import schema\n"
+            "for path in loader.bundled_problems(): loader.load(path)\n"
+            "print({path: list(schema.members(path)) for path in schema.UNIONS})\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120, cwd=ROOT)
+    assert proc.returncode == 0, proc.stderr[-600:]
+    from uturn_ocp.config import schema
+    assert proc.stdout.strip() == str({path: list(schema.members(path))
+                                       for path in schema.UNIONS})
+
+
 # --- the transcription collocates any OCP, free or fixed horizon --------------------------------
 
 def test_fixed_horizon():
@@ -301,15 +465,15 @@ def test_every_registered_model_provides_the_columns_the_reports_read():
 def test_every_manoeuvre_declares_its_speed_once_and_is_in_the_schema():
     """One class per manoeuvre type: its speed (the models it takes), its checks and its
     largest wheel load are its own; the schema's manoeuvre types are exactly the registry's."""
-    import typing
     from uturn_ocp import ocp
-    from uturn_ocp.config import manoeuvres, schema
+    from uturn_ocp.config import schema
     assert not hasattr(schema, "FREE_SPEED")
-    union = typing.get_args(typing.get_args(manoeuvres.AnyManoeuvre)[0])
-    tags = {typing.get_args(member)[1].tag for member in union}
-    assert tags == set(ocp.MANOEUVRES)
+    assert schema.members("manoeuvre") == {name: kind.schema
+                                           for name, kind in ocp.MANOEUVRES.items()}
+    assert _allowed_types("manoeuvre") == list(ocp.MANOEUVRES)
     for name, kind in ocp.MANOEUVRES.items():
         assert kind.name == name and kind.speed in ("constant", "free"), name
+        assert kind.schema.__module__ == kind.__module__, name  # its YAML class is its own
         assert registry.pair(kind.speed), name
         for method in ("of", "ocp", "check", "max_wheel_load", "reference", "scales", "start",
                        "metrics", "metric_weights"):
@@ -319,13 +483,19 @@ def test_every_manoeuvre_declares_its_speed_once_and_is_in_the_schema():
 
 # --- tyre laws: one file and one registry entry each --------------------------------------------
 
-def _schema_types(section: str) -> set[str]:
-    """The ``type`` literals of the schema's union at ``tyre.<section>``."""
-    import typing
-    from uturn_ocp.config.schema import Tyre
-    union = Tyre.model_fields[section].annotation
-    return {typing.get_args(member.model_fields["type"].annotation)[0]
-            for member in typing.get_args(union)}
+def _allowed_types(path: str) -> list[str]:
+    """The ``type``s the built problem schema takes at ``path``, read from the one-line error
+    of a type it does not take (so the built schema is checked, not only the registry)."""
+    import re
+    data = uo.load_problem().model_dump()
+    node = data
+    for part in path.split(".")[:-1]:
+        node = node[part]
+    node[path.split(".")[-1]] = {"type": "no_such_type"}
+    with pytest.raises(uo.ProblemError) as err:
+        uo.config.parse(data)
+    assert err.value.path == f"{path}.type", err.value
+    return re.findall(r"'([a-z_]+)'", err.value.allowed)
 
 
 def _symbols(entries) -> dict:
@@ -338,13 +508,16 @@ def test_every_tyre_law_keeps_its_contract_and_is_in_the_schema():
     law object of its kind under its own YAML name, declares its parameters with their YAML
     sources and gives the behaviour the models call (symbolically); the schema's ``type``
     literals are exactly the registries' keys."""
+    from uturn_ocp.config import schema
     from uturn_ocp.models import tyres
     for section, laws, kind in (("grip", tyres.GRIP_CURVES, tyres.GripCurve),
                                 ("law", tyres.FORCE_LAWS, tyres.ForceLaw),
                                 ("combined", tyres.COMBINED, tyres.CombinedModel)):
-        assert set(laws) == _schema_types(section), section
+        assert schema.members(f"tyre.{section}") == {n: c.schema for n, c in laws.items()}
+        assert _allowed_types(f"tyre.{section}") == list(laws), section
         for name, cls in laws.items():
             assert issubclass(cls, kind) and cls.name == name, (section, name)
+            assert cls.schema.__module__ == cls.__module__, name  # its YAML class is its own
             law = cls()  # every law has a default structure (the smallest table)
             assert law == cls() and hash(law) == hash(cls()), name
             assert callable(cls.of), name

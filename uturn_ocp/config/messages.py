@@ -12,7 +12,8 @@ from pydantic import BaseModel, ValidationError
 
 from . import fatrop, ipopt
 from .errors import NO_VALUE, ProblemError
-from .schema import Problem, _bare, _is_union
+from .schema import Problem, _annotation, _bare, _is_union, _members
+from .unions import PluginUnion
 
 
 def parse(data: Any, source: str = "<problem>") -> Problem:
@@ -70,7 +71,7 @@ def _from_pydantic(errors: list[dict], source: str) -> ProblemError:
         key = "type" if key.endswith("()") else key  # a callable discriminator reads ``type``
         path.append(key)
         value = value.get(key, NO_VALUE)
-        allowed = "must be one of " + ", ".join(repr(_label(m)) for m in get_args(_bare(node)))
+        allowed = "must be one of " + ", ".join(repr(_label(m)) for m in _members(node))
         allowed = allowed if value is not NO_VALUE else "required key is missing; " + allowed
     elif kind in _TYPES:  # a union reports one such error per member type
         wanted = [_TYPES[e["type"]] for e in errors
@@ -97,16 +98,16 @@ def _walk(loc: tuple) -> tuple[list, Any, Any]:
     path: list = []
     owner, node = None, Problem
     for part in loc:
-        members = [_bare(m) for m in get_args(_bare(node)) if m is not type(None)] \
+        members = [m for m in _members(node) if m is not type(None)] \
             if _is_union(node) else [_bare(node)]
-        if len(members) > 1:  # ``part`` labels the member that failed
+        if len(members) > 1 or isinstance(node, PluginUnion):  # ``part`` tags the failed one
             node = next((m for m in members if _label(m) == part), None)
             continue
         node = members[0]
         path.append(part)
         if isinstance(node, type) and issubclass(node, BaseModel):
             owner, field = node, node.model_fields.get(part)
-            node = field.annotation if field else None
+            node = _annotation(field) if field else None
         else:
             owner, node = None, (get_args(node) or (None,))[-1]
     return path, owner, node

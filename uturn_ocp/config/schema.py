@@ -1,14 +1,17 @@
 """The typed, documented problem schema: what a problem file may say, nothing about physics.
 
 A problem is a frozen tree of pydantic models: ``vehicle`` (with ``aero``, ``powertrain`` and
-``brakes`` for the free-speed manoeuvres), ``tyre`` (``grip`` curve and lateral-force ``law``),
-``road``, ``manoeuvre`` (one of the ``type``s of ``config.manoeuvres``: ``uturn`` at constant
-speed, the others at free speed), ``transcription`` and ``solver``. Every quantity is SI:
-metres, kilograms, seconds, newtons, radians. Unknown keys, wrong types, nan and inf are
-rejected (strict mode: a quoted ``"400"`` is not a mass, an integer ``400`` is). Whether the
-values make a car the models can drive (a positive, concave grip curve over the loads it
-reaches) is checked above this layer, by ``models.validity``. Every error names the key path,
-the value and what is allowed (``config.messages``).
+``brakes`` for the free-speed manoeuvres), ``tyre`` (``grip`` curve, lateral-force ``law`` and
+``combined``-slip model), ``road``, ``manoeuvre`` (``uturn`` at constant speed, the others at
+free speed), ``transcription`` and ``solver``. The manoeuvre and the three parts of the tyre
+are plug-in unions (``config.unions``): their YAML classes live in the plug-ins' own modules
+(``ocp/<name>.py``, ``models/tyres/<law>.py``), whose registries put them in with
+:func:`register`; :data:`UNIONS` lists the unions, :func:`members` their classes. Every
+quantity is SI: metres, kilograms, seconds, newtons, radians. Unknown keys, wrong types, nan
+and inf are rejected (strict mode: a quoted ``"400"`` is not a mass, an integer ``400`` is).
+Whether the values make a car the models can drive (a positive, concave grip curve over the
+loads it reaches) is checked above this layer, by ``models.validity``. Every error names the
+key path, the value and what is allowed (``config.messages``).
 """
 from __future__ import annotations
 
@@ -20,7 +23,9 @@ from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origi
 from pydantic import BaseModel, Field
 
 from .frozen import _Frozen
-from .manoeuvres import AnyManoeuvre
+from .errors import ArgumentError
+from .manoeuvres import MANOEUVRE
+from .unions import PluginUnion, union_of
 
 
 Fraction = Annotated[float, Field(gt=0, lt=1)]
@@ -115,97 +120,25 @@ class Vehicle(_Frozen):
         return self.weight_front if self.load_transfer_front is None else self.load_transfer_front
 
 
-class LinearLoadSensitivity(_Frozen):
-    """D = F_z (mu_nom + k_mu (F_z - F_z,nom)/F_z,nom), Pacejka's PDY1/PDY2 form."""
-
-    type: Literal["linear_load_sensitivity"]
-    mu_nom: Annotated[float, Field(ge=0.01, le=5)] = Field(
-        description="mu_nom, peak friction coefficient at F_z,nom [-]")
-    k_mu: Annotated[float, Field(ge=-5, le=0)] = Field(
-        description="k_mu, load sensitivity of mu per unit relative load [-]; <= 0 (concave D)"
-    )
-    fz_nom: Annotated[float, Field(ge=10, le=1e5)] = Field(
-        description="F_z,nom, nominal tyre load [N]")
-    longitudinal_ratio: Annotated[float, Field(gt=0.2, le=3)] = Field(
-        default=1.0, description="mu_x / mu_y, longitudinal over lateral grip: the friction "
-        "ellipse's D_x = ratio x D(F_z) (free-speed manoeuvres) [-]")
-
-
-class GripTable(_Frozen):
-    """Measured points (F_z, D) interpolated smoothly, monotonically and concavely."""
-
-    type: Literal["table"]
-    fz: list[float] = Field(min_length=3, description="vertical loads F_z [N], increasing")
-    fy_max: list[float] = Field(min_length=3, description="peak lateral force D at each load [N]")
-    longitudinal_ratio: Annotated[float, Field(gt=0.2, le=3)] = Field(
-        default=1.0, description="mu_x / mu_y, longitudinal over lateral grip: the friction "
-        "ellipse's D_x = ratio x D(F_z) (free-speed manoeuvres) [-]")
-
-
-class MagicFormula(_Frozen):
-    """F_y = D(F_z) sin(C atan(B alpha)) with B = tan(pi/(2C))/alpha_peak."""
-
-    type: Literal["magic_formula"]
-    shape: Annotated[float, Field(gt=1, lt=2)] = Field(default=1.45, description="C, shape factor [-]")
-    alpha_peak: SteerAngle = Field(description="alpha_peak, slip angle of peak force [rad]")
-
-
-class Dugoff(_Frozen):
-    """The paper's lambda model with mu = D(F_z)/F_z and C_alpha = c_alpha F_z."""
-
-    type: Literal["dugoff"]
-    cornering_stiffness: Annotated[float, Field(ge=0.1, le=200)] = Field(
-        description="c_alpha, cornering stiffness per unit load C_alpha/F_z [1/rad]"
-    )
-    slip_limit: SteerAngle = Field(description="largest allowed |alpha| [rad]")
-
-
-class Ellipse(_Frozen):
-    """Combined grip as the friction ellipse (F_x/D_x)^2 + (F_y/D)^2 <= 1 with D_x =
-    longitudinal_ratio D(F_z); the lateral force is the pure-slip law's."""
-
-    type: Literal["ellipse"]
-
-
-class CombinedMagicFormula(_Frozen):
-    """Combined slip by the magic formula's cosine weighting functions (Pacejka, Tyre and
-    Vehicle Dynamics, ch. 4): F_x = G_xa F_x0(kappa), F_y = G_yk F_y0(alpha), with the slip
-    ratio kappa of every tyre an algebraic variable. Free-speed manoeuvres; at constant speed
-    there is no longitudinal force (kappa = 0, G_yk = 1) and it changes nothing."""
-
-    type: Literal["magic_formula"]
-    shape: Annotated[float, Field(gt=1, lt=2)] = Field(
-        default=1.65, description="C_x, longitudinal shape factor of F_x0 = D_x sin(C_x atan("
-        "B_x kappa)) [-]")
-    kappa_peak: Annotated[float, Field(ge=0.02, le=0.5)] = Field(
-        default=0.10, description="kappa_peak, slip ratio of the peak longitudinal force "
-        "D_x = longitudinal_ratio D(F_z) (B_x = tan(pi/(2 C_x)) / kappa_peak); |kappa| <= "
-        "kappa_peak, the stable side of the curve [-]")
-    rbx1: Annotated[float, Field(ge=0, le=100)] = Field(
-        default=13.0, description="r_Bx1, G_xa = cos(r_Cx1 atan(B_xa alpha)), B_xa = r_Bx1 "
-        "cos(atan(r_Bx2 kappa)): how fast side slip takes longitudinal force [-]")
-    rbx2: Annotated[float, Field(ge=0, le=100)] = Field(
-        default=9.7, description="r_Bx2, its decrease with the slip ratio [-]")
-    rcx1: Annotated[float, Field(gt=0, lt=2)] = Field(
-        default=1.0, description="r_Cx1, shape of G_xa [-]")
-    rby1: Annotated[float, Field(ge=0, le=100)] = Field(
-        default=10.6, description="r_By1, G_yk = cos(r_Cy1 atan(B_yk kappa)), B_yk = r_By1 "
-        "cos(atan(r_By2 alpha)): how fast the slip ratio takes side force [-]")
-    rby2: Annotated[float, Field(ge=0, le=100)] = Field(
-        default=7.8, description="r_By2, its decrease with the slip angle [-]")
-    rcy1: Annotated[float, Field(gt=0, lt=2)] = Field(
-        default=1.06, description="r_Cy1, shape of G_yk [-]")
+GRIP = PluginUnion("tyre.grip")
+"""The grip curves D(F_z), ``tyre.grip.type`` (``models.tyres.GRIP_CURVES`` registers them)."""
+LAW = PluginUnion("tyre.law")
+"""The lateral force laws, ``tyre.law.type`` (``models.tyres.FORCE_LAWS``)."""
+COMBINED = PluginUnion("tyre.combined")
+"""The combined-slip models, ``tyre.combined.type`` (``models.tyres.COMBINED``)."""
 
 
 class Tyre(_Frozen):
-    grip: Annotated[Union[LinearLoadSensitivity, GripTable], Field(discriminator="type")]
-    law: Annotated[Union[MagicFormula, Dugoff], Field(discriminator="type")] = Field(
-        default_factory=lambda: MagicFormula(type="magic_formula", alpha_peak=math.radians(8))
-    )
-    combined: Annotated[Union[Ellipse, CombinedMagicFormula], Field(discriminator="type")] = \
-        Field(default_factory=lambda: Ellipse(type="ellipse"),
-              description="combined longitudinal and lateral grip at free speed [-]: ellipse "
-              "(default) or magic_formula (needs tyre.law.type magic_formula)")
+    """The tyre: its grip curve, its lateral force law and its combined-slip model, each one of
+    the YAML classes registered under its ``type`` (``models/tyres/<law>.py``)."""
+
+    grip: Annotated[Any, GRIP]
+    law: Annotated[Any, LAW] = Field(  # the YAML of the default, validated as given
+        default={"type": "magic_formula", "alpha_peak": math.radians(8)}, validate_default=True)
+    combined: Annotated[Any, COMBINED] = Field(
+        default={"type": "ellipse"}, validate_default=True,
+        description="combined longitudinal and lateral grip at free speed [-]: ellipse "
+        "(default) or magic_formula (needs tyre.law.type magic_formula)")
 
 
 class Road(_Frozen):
@@ -308,13 +241,68 @@ class Problem(_Frozen):
     vehicle: Vehicle
     tyre: Tyre
     road: Road = Field(default_factory=Road)
-    manoeuvre: AnyManoeuvre
+    manoeuvre: Annotated[Any, MANOEUVRE]
     transcription: Transcription = Field(default_factory=Transcription)
     solver: Solver = Field(default_factory=Solver)
 
 
+UNIONS = {union.path: union for union in (MANOEUVRE, GRIP, LAW, COMBINED)}
+"""The plug-in unions of the schema by key path: their members are registered by the layers
+that own them (``ocp.MANOEUVRES``, ``models.tyres``), never imported from here."""
+
+
+def register(path: str, *classes: type[BaseModel]) -> None:
+    """Put YAML ``classes`` into the plug-in union at ``path`` (``"manoeuvre"``,
+    ``"tyre.grip"``, ``"tyre.law"``, ``"tyre.combined"``), each under its ``type`` literal,
+    and rebuild the schema so that ``parse`` takes them from now on."""
+    _union(path).add(*classes)
+    _rebuild()
+
+
+def unregister(path: str, *tags: str) -> None:
+    """Take the members ``tags`` out of the union at ``path`` again (a test's plug-in)."""
+    union = _union(path)
+    for tag in tags:
+        union.remove(tag)
+    _rebuild()
+
+
+def members(path: str) -> dict[str, type[BaseModel]]:
+    """The YAML classes of the plug-in union at ``path``: ``type`` -> class, in the order an
+    error lists them."""
+    return _union(path).members
+
+
+def _union(path: str) -> PluginUnion:
+    if path not in UNIONS:
+        raise ArgumentError("path", path, f"must be one of {', '.join(map(repr, UNIONS))}")
+    return UNIONS[path]
+
+
+def _rebuild() -> None:
+    """Rebuild the models that hold a plug-in union, inner first (pydantic copies a nested
+    model's built schema into its owner's, so the owner is rebuilt after it)."""
+    for model in (Tyre, Problem):
+        model.model_rebuild(force=True)
+
+
 def _is_union(annotation: Any) -> bool:
-    return get_origin(_bare(annotation)) in (Union, types.UnionType)
+    return isinstance(annotation, PluginUnion) or \
+        get_origin(_bare(annotation)) in (Union, types.UnionType)
+
+
+def _members(annotation: Any) -> tuple:
+    """The member types of a union (a plug-in union's registered classes), without their
+    ``Annotated`` wrappers."""
+    if isinstance(annotation, PluginUnion):
+        return tuple(annotation.members.values())
+    return tuple(_bare(m) for m in get_args(_bare(annotation)))
+
+
+def _annotation(field: Any) -> Any:
+    """What a field holds, for the schema's readers: its :class:`PluginUnion` if it is a
+    plug-in field, else its annotation."""
+    return union_of(list(field.metadata)) or field.annotation
 
 
 def _bare(annotation: Any) -> Any:
@@ -338,13 +326,13 @@ def unit_of(path: str) -> str | None:
     node: Any = Problem
     field = None
     for part in path.split("."):
-        members = [_bare(m) for m in (get_args(_bare(node)) if _is_union(node) else (node,))]
+        members = _members(node) if _is_union(node) else (_bare(node),)
         members = [m for m in members if isinstance(m, type) and issubclass(m, BaseModel)
                    and part in m.model_fields]
         if not members:
             return None
         field = members[0].model_fields[part]
-        node = field.annotation
+        node = _annotation(field)
         while get_origin(node) is Annotated:
             node = get_args(node)[0]
     found = re.search(r"\[([^\]]+)\]", (field.description or "") if field else "")

@@ -13,10 +13,12 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..config.schema import LinearLoadSensitivity, MagicFormula, Problem
+from ..config.schema import Problem
 from .base import VEHICLE_PARAMS, VehicleModel, limit_reached
 from .blocks import G, WHEELS, lateral_load_transfer, static_loads
 from .layout import Entry, Layout
+from .tyres import TyreModel
+from .tyres.linear_load_sensitivity import LinearLoadSensitivityCurve
 
 
 def axle_limit_closed_form(N: float, c: float, mu0: float, k: float) -> float:
@@ -38,9 +40,8 @@ def closed_form(problem: Problem, transfer: bool) -> ClosedForm:
     """a_y,max = g min(a_f*, a_r*) for the linear-load-sensitivity curve (cos delta -> 1),
     with the lateral load transfer (``transfer``: the four-wheel model) or without it (the
     bicycle)."""
-    grip = problem.tyre.grip
-    if not isinstance(grip, LinearLoadSensitivity) or not isinstance(problem.tyre.law,
-                                                                      MagicFormula):
+    grip, tyre = problem.tyre.grip, TyreModel.of(problem.tyre)
+    if not isinstance(tyre.grip_curve, LinearLoadSensitivityCurve) or not tyre.law.reaches_grip:
         # Dugoff only approaches D(F_z); its slip bound, not D, sets its limit
         raise ValueError("the closed form needs tyre.grip.type: linear_load_sensitivity and "
                          "tyre.law.type: magic_formula (a law that reaches D(F_z))")

@@ -1,7 +1,13 @@
 """The continuous problems: manoeuvres (boundary conditions, objective, constraints), their
-starts and scales. No NLP here: ``transcription`` turns an :class:`Ocp` into one."""
+starts and scales. No NLP here: ``transcription`` turns an :class:`Ocp` into one.
+
+Adding a manoeuvre: one module ``ocp/<name>.py`` with its structure class and, as the class's
+``schema``, its YAML class; the class in the :func:`register` call below (or one
+``register`` call of your own), which puts both into :data:`MANOEUVRES` and the schema."""
 from .base import Horizon, Ocp, Start
-from ..config.errors import ProblemError
+from ..config import schema
+from ..config.errors import ArgumentError, ProblemError
+from ..config.unions import tag_of
 from ..models import validity
 from .acceleration import Acceleration
 from .hairpin import Hairpin
@@ -11,9 +17,30 @@ from .skidpad import Skidpad
 from .slalom import Slalom
 from .uturn import Guess, UTurn
 
-MANOEUVRES = {m.name: m for m in (UTurn, Hairpin, Skidpad, Acceleration, RoadFile, LaneChange,
-                                   Slalom)}
-"""The one list of manoeuvres: ``manoeuvre.type`` -> its class (structure and builder)."""
+MANOEUVRES: dict[str, type] = {}
+"""The one list of manoeuvres: ``manoeuvre.type`` -> its class (structure and builder); its
+YAML class (``schema``) is the problem schema's ``manoeuvre`` of that type."""
+
+
+def register(*kinds: type) -> None:
+    """Add manoeuvres: each class under its ``name`` in :data:`MANOEUVRES`, and its YAML
+    class, ``kind.schema`` (whose ``type`` literal is that name), to the problem schema."""
+    for kind in kinds:
+        if tag_of(kind.schema) != kind.name:
+            raise ArgumentError("kind", kind, f"must have a YAML class `schema` whose `type` "
+                                              f"is Literal[{kind.name!r}], its `name`")
+    schema.register("manoeuvre", *(kind.schema for kind in kinds))
+    MANOEUVRES.update({kind.name: kind for kind in kinds})
+
+
+def unregister(*names: str) -> None:
+    """Take manoeuvres out of :data:`MANOEUVRES` and the schema again (a test's own)."""
+    for name in names:
+        MANOEUVRES.pop(name, None)
+    schema.unregister("manoeuvre", *names)
+
+
+register(UTurn, Hairpin, Skidpad, Acceleration, RoadFile, LaneChange, Slalom)
 
 
 def manoeuvre(problem):
@@ -38,4 +65,5 @@ def check(problem, source: str = "<problem>", overrides=None,
 
 
 __all__ = ["Horizon", "Ocp", "Start", "Guess", "UTurn", "Hairpin", "Skidpad", "Acceleration",
-           "RoadFile", "LaneChange", "Slalom", "MANOEUVRES", "manoeuvre", "check"]
+           "RoadFile", "LaneChange", "Slalom", "MANOEUVRES", "register", "unregister",
+           "manoeuvre", "check"]

@@ -9,10 +9,13 @@ time is the integral of the traction- or power-limited speed ODE.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
+from ..config.frozen import _Frozen
+from ..config.manoeuvres import EntrySpeed
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.layout import Entry, Layout
@@ -23,9 +26,22 @@ from .free_speed import FINAL_TIME, FreeSpeed, initial_values
 START = ("s", "t", "n", "xi", "beta", "r", "delta")
 
 
+class AccelerationSection(_Frozen):
+    """Minimum time over a straight from a rolling start."""
+
+    type: Literal["acceleration"]
+    entry_speed: EntrySpeed = Field(
+        default=2.0, description="V at the start line [m/s]; the spatial form (dt/ds = 1/V) "
+        "needs a rolling start")
+    length: Annotated[float, Field(gt=1, le=2000)] = Field(
+        default=75.0, description="length of the straight [m] (FS acceleration: 75 m)")
+
+
 @dataclass(frozen=True)
 class Acceleration(FreeSpeed):
     name: ClassVar[str] = "acceleration"
+    schema: ClassVar[type] = AccelerationSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
 
     @classmethod
     def of(cls, problem: Problem) -> "Acceleration":

@@ -13,8 +13,9 @@ from __future__ import annotations
 import math
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
+from ..config.manoeuvres import _Entry
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.layout import Entry, Layout
@@ -26,6 +27,12 @@ STRAIGHT = ("s", "t", "xi", "beta", "r", "delta")
 """States that are zero at the entry line (straight running along the road)."""
 
 
+class HairpinSection(_Entry):
+    """Minimum time through the hairpin ``road`` at free speed, entry line to exit line."""
+
+    type: Literal["hairpin"]
+
+
 @dataclass(frozen=True)
 class Hairpin(FreeSpeed):
     """The hairpin's structure: whether the entry speed is fixed or an upper limit, and what
@@ -34,6 +41,8 @@ class Hairpin(FreeSpeed):
     entry: str = "fixed"
     footprint: str = "track"
     name: ClassVar[str] = "hairpin"
+    schema: ClassVar[type] = HairpinSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
 
     @classmethod
     def of(cls, problem: Problem) -> "Hairpin":

@@ -31,10 +31,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
+from ..config.manoeuvres import _Entry
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.layout import Entry, Layout
@@ -155,6 +157,20 @@ def lanes(problem: Problem, footprint: float) -> Lanes:
     return Lanes(np.r_[0.0, np.cumsum(LENGTHS)], lower, upper, footprint)
 
 
+class LaneChangeSection(_Entry):
+    """The ISO 3888-2 double lane change (obstacle avoidance) at free speed: minimum time
+    through its five sections (61 m), lane widths from the car's width."""
+
+    type: Literal["lane_change"]
+    extra_width: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=0.0, description="added to every lane's ISO width [m] (0: the standard track)")
+    objective: Literal["min_time", "max_entry_speed"] = Field(
+        default="min_time", description="min_time: the least time from the entry line to the "
+        "exit line; max_entry_speed: the highest entry speed the car gets through at coasting "
+        "(no drive or brake force from the entry line on, ISO 3888-2's throttle released), "
+        "entry_speed then the upper end of the search and entry not read [-]")
+
+
 @dataclass(frozen=True)
 class LaneChange(RoadFile):
     """The ISO double lane change's structure: whether the entry speed is fixed or an upper
@@ -163,6 +179,8 @@ class LaneChange(RoadFile):
 
     goal: str = "min_time"
     name: ClassVar[str] = "lane_change"
+    schema: ClassVar[type] = LaneChangeSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
 
     @classmethod
     def of(cls, problem: Problem) -> "LaneChange":

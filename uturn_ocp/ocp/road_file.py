@@ -14,11 +14,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from ..config.errors import ProblemError
+from ..config.manoeuvres import _Entry
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.blocks import G, downforce, drag
@@ -35,6 +37,24 @@ GUESS_STEP = 0.05
 """Grid of the start's speed profile [m]."""
 
 
+class RoadFileSection(_Entry):
+    """Minimum time along a road read from a CSV file (centre line and widths), at free
+    speed, entry line to exit line."""
+
+    type: Literal["road_file"]
+    file: str = Field(
+        description="the road's CSV: x_m, y_m, w_tr_right_m, w_tr_left_m per point, the "
+        "centre line's position and its distances to the right and left edges [m]; a "
+        "relative path is relative to the problem file's folder")
+    smoothing: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=4.0, description="wavelength the centre line's smoother halves [m]: removes "
+        "the noise of a measured line (its curvature is the line's second derivative); 0: "
+        "the points as given, joined by arcs (a designed line of straights and arcs)")
+    spacing: Annotated[float, Field(gt=0.01, le=10)] = Field(
+        default=0.25, description="point spacing the line is resampled at before smoothing "
+        "[m]")
+
+
 @dataclass(frozen=True)
 class RoadFile(FreeSpeed):
     """The structure of a run along a road from a file: whether the entry speed is fixed or
@@ -42,6 +62,8 @@ class RoadFile(FreeSpeed):
 
     entry: str = "fixed"
     name: ClassVar[str] = "road_file"
+    schema: ClassVar[type] = RoadFileSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
 
     @classmethod
     def of(cls, problem: Problem) -> "RoadFile":

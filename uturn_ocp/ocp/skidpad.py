@@ -11,10 +11,11 @@ from __future__ import annotations
 import math
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 
+from ..config.frozen import _Frozen
 from ..config.schema import Problem
 from ..models.base import VehicleModel
 from ..models.blocks import G
@@ -27,9 +28,17 @@ PERIODIC = ("n", "xi", "V", "beta", "r", "delta", "F_drive", "F_brake")
 """States equal at the start and the end of the lap."""
 
 
+class SkidpadSection(_Frozen):
+    """One lap of a circle (``road.inner_radius``, ``road.width``) at steady state: periodic."""
+
+    type: Literal["skidpad"]
+
+
 @dataclass(frozen=True)
 class Skidpad(FreeSpeed):
     name: ClassVar[str] = "skidpad"
+    schema: ClassVar[type] = SkidpadSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
 
     @classmethod
     def of(cls, problem: Problem) -> "Skidpad":

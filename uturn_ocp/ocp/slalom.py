@@ -15,11 +15,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from ..config.errors import ProblemError
+from ..config.manoeuvres import EntrySpeed, _Entry
 from ..config.schema import Problem
 from ..models.road import Straight
 from .free_speed import FreeSpeed
@@ -99,12 +101,33 @@ def gates(problem: Problem, footprint: float) -> Gates:
                  road.width)
 
 
+class SlalomSection(_Entry):
+    """An FS-style slalom at free speed: cones on a straight line, passed on alternate sides,
+    minimum time from the entry line to the exit line (the road is ``road.width`` wide)."""
+
+    type: Literal["slalom"]
+    entry_speed: EntrySpeed = Field(default=12.0, description="V at the entry line [m/s]")
+    cones: Annotated[int, Field(ge=1, le=100)] = Field(default=6, description="number of cones [-]")
+    pitch: Annotated[float, Field(ge=2, le=100)] = Field(default=10.0,
+                                                        description="distance between cones [m]")
+    first: Annotated[float, Field(ge=1, le=200)] = Field(
+        default=10.0, description="entry line to the first cone [m]")
+    exit_length: Annotated[float, Field(ge=1, le=200)] = Field(
+        default=10.0, description="last cone to the exit line [m]")
+    offset: Annotated[float, Field(ge=0, le=10)] | None = Field(
+        default=None, description="how far beside each cone the CG must pass [m] (the first "
+        "cone on the car's left, then alternately); null: the car's footprint plus the cone's "
+        "base radius, 0.15 m (the car just clears it)")
+
+
 @dataclass(frozen=True)
 class Slalom(LaneChange):
     """The slalom's structure: whether the entry speed is fixed or an upper limit (the rest is
     the lane change's, on the slalom's gates)."""
 
     name: ClassVar[str] = "slalom"
+    schema: ClassVar[type] = SlalomSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
 
     @classmethod
     def of(cls, problem: Problem) -> "Slalom":

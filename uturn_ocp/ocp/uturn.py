@@ -13,10 +13,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
+from ..config.frozen import _Frozen
 from ..config.schema import Problem
 from ..models import steady_state
 from ..models.base import VehicleModel
@@ -63,6 +65,25 @@ class Guess:
                      self.delta / factor, self.ay / factor)
 
 
+class UTurnSection(_Frozen):
+    """The constant-speed U-turn of the paper."""
+
+    type: Literal["uturn"] = "uturn"
+    speed: Annotated[float, Field(ge=2, le=100)] = Field(
+        description="V, constant speed [m/s]; from 2 m/s (below it the quasi-steady tyre "
+        "model, which neglects the ~0.3 m relaxation length, and the kinematic slip angles no "
+        "longer describe the car: the turn is kinematic, R = L / tan(delta_max)) to 100 m/s")
+    heading_change: Annotated[float, Field(gt=0, le=2 * math.pi)] = Field(
+        default=math.pi, description="final course angle psi + beta [rad]"
+    )
+    exit: Literal["straight", "free"] = Field(
+        default="straight", description="straight: beta = r = delta = 0 at the end; free: unconstrained"
+    )
+    objective: Literal["time", "width"] = Field(
+        default="time", description="time: minimum time; width: narrowest road 0 <= y <= W"
+    )
+
+
 @dataclass(frozen=True)
 class UTurn:
     """The U-turn's structure: what changes the shape of its NLP."""
@@ -70,6 +91,8 @@ class UTurn:
     exit: str = "straight"
     objective: str = "time"
     name: ClassVar[str] = "uturn"
+    schema: ClassVar[type] = UTurnSection
+    """Its YAML class: a problem file's ``manoeuvre``."""
     speed: ClassVar[str] = "constant"
     """The kind of model it takes (``models.registry``: constant-speed chassis)."""
     branches: ClassVar[bool] = True

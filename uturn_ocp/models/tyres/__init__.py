@@ -6,15 +6,20 @@ combined-slip model for the free-speed manoeuvres (``COMBINED``). Each registry 
 YAML ``type`` to the law's class, one module each; ``base`` states the contract every law
 keeps. Every formula works on floats, numpy arrays (where noted) and CasADi symbols alike.
 
-Adding a law: one module here with its class (``name``, ``params`` and the contract's
-methods), its class in the registry below, and its schema class in the ``tyre`` unions of
-``config/schema.py``.
+Adding a law: one module here with its class (``name``, ``schema``, its YAML class, beside it
+in the module; ``params`` and the contract's methods) and its class in one of the
+``register`` lines below (or one :func:`register` call of your own), which puts the law
+into its registry and its YAML class into the problem schema's union at ``tyre.grip``,
+``tyre.law`` or ``tyre.combined`` (``config.schema.register``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ...config import schema
+from ...config.errors import ArgumentError
 from ...config.schema import Tyre
+from ...config.unions import tag_of
 from ..layout import Layout
 from .base import CombinedModel, ForceLaw, GripCurve
 from .combined_magic_formula import (MagicFormulaCombined, combined_weights,
@@ -25,33 +30,59 @@ from .linear_load_sensitivity import LinearLoadSensitivityCurve, linear_load_sen
 from .magic_formula import MagicFormulaLaw, magic_formula
 from .table import ConcaveTable, TableCurve
 
-__all__ = ["GRIP_CURVES", "FORCE_LAWS", "COMBINED", "TyreModel", "GripCurve", "ForceLaw",
-           "CombinedModel", "ConcaveTable", "linear_load_sensitivity", "magic_formula",
-           "dugoff", "combined_weights", "longitudinal_magic_formula", "slip_ratio_of"]
+__all__ = ["GRIP_CURVES", "FORCE_LAWS", "COMBINED", "register", "unregister", "TyreModel",
+           "GripCurve", "ForceLaw", "CombinedModel", "ConcaveTable", "linear_load_sensitivity",
+           "magic_formula", "dugoff", "combined_weights", "longitudinal_magic_formula",
+           "slip_ratio_of"]
 
 
-def _by_name(*laws: type) -> dict[str, type]:
-    return {law.name: law for law in laws}
-
-
-GRIP_CURVES: dict[str, type[GripCurve]] = _by_name(
-    LinearLoadSensitivityCurve,
-    TableCurve,
-)
+GRIP_CURVES: dict[str, type[GripCurve]] = {}
 """``tyre.grip.type`` -> the grip curve."""
 
-FORCE_LAWS: dict[str, type[ForceLaw]] = _by_name(
-    MagicFormulaLaw,
-    DugoffLaw,
-)
+FORCE_LAWS: dict[str, type[ForceLaw]] = {}
 """``tyre.law.type`` -> the lateral force law."""
 
-COMBINED: dict[str, type[CombinedModel]] = _by_name(
-    FrictionEllipse,
-    MagicFormulaCombined,
-)
+COMBINED: dict[str, type[CombinedModel]] = {}
 """``tyre.combined.type`` -> the combined-slip model (free speed; the constant-speed models
 have no longitudinal force)."""
+
+_KINDS = ((GripCurve, "tyre.grip", GRIP_CURVES), (ForceLaw, "tyre.law", FORCE_LAWS),
+          (CombinedModel, "tyre.combined", COMBINED))
+"""Each kind of law: its base class, its YAML section and its registry."""
+
+
+def _kind(law: type) -> tuple[str, dict]:
+    for base, section, laws in _KINDS:
+        if isinstance(law, type) and issubclass(law, base):
+            return section, laws
+    raise ArgumentError("law", law, "must be a GripCurve, ForceLaw or CombinedModel class")
+
+
+def register(*laws: type) -> None:
+    """Add tyre laws of one kind: each class under its ``name`` in its registry, and its YAML
+    class, ``law.schema`` (whose ``type`` literal is that name), to the schema's union at its
+    section."""
+    section, registry = _kind(laws[0])
+    for law in laws:
+        if _kind(law)[1] is not registry or tag_of(law.schema) != law.name:
+            raise ArgumentError("law", law, f"must be of the kind of {laws[0].__name__}, with a "
+                                            f"YAML class `schema` whose `type` is "
+                                            f"Literal[{law.name!r}], its `name`")
+    schema.register(section, *(law.schema for law in laws))
+    registry.update({law.name: law for law in laws})
+
+
+def unregister(*laws: type) -> None:
+    """Take tyre laws out of their registry and the schema again (a test's own)."""
+    for law in laws:
+        section, registry = _kind(law)
+        registry.pop(law.name, None)
+        schema.unregister(section, law.name)
+
+
+register(LinearLoadSensitivityCurve, TableCurve)
+register(MagicFormulaLaw, DugoffLaw)
+register(FrictionEllipse, MagicFormulaCombined)
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,9 @@ class GripCurve(ABC):
 
     name: ClassVar[str]
     """The YAML ``tyre.grip.type``."""
+    schema: ClassVar[type]
+    """Its YAML class (a ``config.frozen._Frozen`` with ``type: Literal[name]``): a problem
+    file's ``tyre.grip`` of that type."""
 
     @classmethod
     def of(cls, section) -> "GripCurve":
@@ -62,6 +65,11 @@ class ForceLaw(ABC):
 
     name: ClassVar[str]
     """The YAML ``tyre.law.type``."""
+    schema: ClassVar[type]
+    """Its YAML class: a problem file's ``tyre.law`` of that type."""
+    reaches_grip: ClassVar[bool] = False
+    """Whether F_y reaches D(F_z) at its slip limit (the magic formula), so that D alone sets
+    an axle's limit (the closed-form steady state needs it), or only approaches it (Dugoff)."""
     twice_differentiable: ClassVar[bool]
     """Whether F_y is C2 in the slip and the load (second-order results such as parametric
     sensitivities assume it)."""
@@ -91,6 +99,8 @@ class CombinedModel(ABC):
 
     name: ClassVar[str]
     """The YAML ``tyre.combined.type``."""
+    schema: ClassVar[type]
+    """Its YAML class: a problem file's ``tyre.combined`` of that type."""
     slip_ratios: ClassVar[bool]
     """Whether each tyre's slip ratio kappa is an algebraic variable fixing its F_x (bounded
     and scaled by the model's ``kappa_peak`` parameter); otherwise F_x is free and the

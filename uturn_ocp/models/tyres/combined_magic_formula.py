@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import casadi as ca
 import numpy as np
+from pydantic import Field
 
+from ...config.frozen import _Frozen
 from ..layout import Entry
 from .base import CombinedModel
 
@@ -40,12 +42,43 @@ def combined_weights(alpha, kappa, q: dict):
             ca.cos(q["rcy1"] * ca.atan(B_yk * kappa)))
 
 
+class CombinedMagicFormula(_Frozen):
+    """Combined slip by the magic formula's cosine weighting functions (Pacejka, Tyre and
+    Vehicle Dynamics, ch. 4): F_x = G_xa F_x0(kappa), F_y = G_yk F_y0(alpha), with the slip
+    ratio kappa of every tyre an algebraic variable. Free-speed manoeuvres; at constant speed
+    there is no longitudinal force (kappa = 0, G_yk = 1) and it changes nothing."""
+
+    type: Literal["magic_formula"]
+    shape: Annotated[float, Field(gt=1, lt=2)] = Field(
+        default=1.65, description="C_x, longitudinal shape factor of F_x0 = D_x sin(C_x atan("
+        "B_x kappa)) [-]")
+    kappa_peak: Annotated[float, Field(ge=0.02, le=0.5)] = Field(
+        default=0.10, description="kappa_peak, slip ratio of the peak longitudinal force "
+        "D_x = longitudinal_ratio D(F_z) (B_x = tan(pi/(2 C_x)) / kappa_peak); |kappa| <= "
+        "kappa_peak, the stable side of the curve [-]")
+    rbx1: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=13.0, description="r_Bx1, G_xa = cos(r_Cx1 atan(B_xa alpha)), B_xa = r_Bx1 "
+        "cos(atan(r_Bx2 kappa)): how fast side slip takes longitudinal force [-]")
+    rbx2: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=9.7, description="r_Bx2, its decrease with the slip ratio [-]")
+    rcx1: Annotated[float, Field(gt=0, lt=2)] = Field(
+        default=1.0, description="r_Cx1, shape of G_xa [-]")
+    rby1: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=10.6, description="r_By1, G_yk = cos(r_Cy1 atan(B_yk kappa)), B_yk = r_By1 "
+        "cos(atan(r_By2 alpha)): how fast the slip ratio takes side force [-]")
+    rby2: Annotated[float, Field(ge=0, le=100)] = Field(
+        default=7.8, description="r_By2, its decrease with the slip angle [-]")
+    rcy1: Annotated[float, Field(gt=0, lt=2)] = Field(
+        default=1.06, description="r_Cy1, shape of G_yk [-]")
+
+
 @dataclass(frozen=True)
 class MagicFormulaCombined(CombinedModel):
     """:func:`combined_weights` on :func:`longitudinal_magic_formula` and the magic-formula
     lateral law (the weights are fitted to its shape)."""
 
     name: ClassVar[str] = "magic_formula"
+    schema: ClassVar[type] = CombinedMagicFormula
     slip_ratios: ClassVar[bool] = True
     lateral_laws: ClassVar[tuple[str, ...]] = ("magic_formula",)
 

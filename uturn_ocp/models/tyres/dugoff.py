@@ -3,10 +3,13 @@ approaching D(F_z)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import casadi as ca
+from pydantic import Field
 
+from ...config.frozen import _Frozen
+from ...config.schema import SteerAngle
 from ..layout import Entry
 from .base import ForceLaw
 
@@ -31,6 +34,16 @@ def dugoff(alpha, Fz, D, c_alpha):
     return ca.if_else(q <= D, C_alpha * tan_a, saturated)
 
 
+class Dugoff(_Frozen):
+    """The paper's lambda model with mu = D(F_z)/F_z and C_alpha = c_alpha F_z."""
+
+    type: Literal["dugoff"]
+    cornering_stiffness: Annotated[float, Field(ge=0.1, le=200)] = Field(
+        description="c_alpha, cornering stiffness per unit load C_alpha/F_z [1/rad]"
+    )
+    slip_limit: SteerAngle = Field(description="largest allowed |alpha| [rad]")
+
+
 @dataclass(frozen=True)
 class DugoffLaw(ForceLaw):
     """:func:`dugoff` with the cornering stiffness per unit load as a parameter; its slip
@@ -39,6 +52,7 @@ class DugoffLaw(ForceLaw):
     parametric sensitivities are approximate where tyres cross it."""
 
     name: ClassVar[str] = "dugoff"
+    schema: ClassVar[type] = Dugoff
     twice_differentiable: ClassVar[bool] = False
 
     @property

@@ -3,12 +3,20 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import casadi as ca
 
+from ...config.frozen import _Frozen
 from ..layout import Entry
 from .base import CombinedModel
+
+
+class Ellipse(_Frozen):
+    """Combined grip as the friction ellipse (F_x/D_x)^2 + (F_y/D)^2 <= 1 with D_x =
+    longitudinal_ratio D(F_z); the lateral force is the pure-slip law's."""
+
+    type: Literal["ellipse"]
 
 
 @dataclass(frozen=True)
@@ -17,6 +25,7 @@ class FrictionEllipse(CombinedModel):
     section's ``longitudinal_ratio`` (a vehicle parameter of the free-speed models)."""
 
     name: ClassVar[str] = "ellipse"
+    schema: ClassVar[type] = Ellipse
     slip_ratios: ClassVar[bool] = False
 
     @property

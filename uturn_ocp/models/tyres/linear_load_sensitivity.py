@@ -2,9 +2,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
+
+from pydantic import Field
 
 from ...config.errors import ProblemError
+from ...config.frozen import _Frozen
 from ...config.schema import value_at
 from ..blocks import G
 from ..layout import Entry
@@ -19,11 +22,28 @@ def linear_load_sensitivity(Fz, mu_nom, k_mu, Fz_nom):
     return Fz * (mu_nom + k_mu * (Fz - Fz_nom) / Fz_nom)
 
 
+class LinearLoadSensitivity(_Frozen):
+    """D = F_z (mu_nom + k_mu (F_z - F_z,nom)/F_z,nom), Pacejka's PDY1/PDY2 form."""
+
+    type: Literal["linear_load_sensitivity"]
+    mu_nom: Annotated[float, Field(ge=0.01, le=5)] = Field(
+        description="mu_nom, peak friction coefficient at F_z,nom [-]")
+    k_mu: Annotated[float, Field(ge=-5, le=0)] = Field(
+        description="k_mu, load sensitivity of mu per unit relative load [-]; <= 0 (concave D)"
+    )
+    fz_nom: Annotated[float, Field(ge=10, le=1e5)] = Field(
+        description="F_z,nom, nominal tyre load [N]")
+    longitudinal_ratio: Annotated[float, Field(gt=0.2, le=3)] = Field(
+        default=1.0, description="mu_x / mu_y, longitudinal over lateral grip: the friction "
+        "ellipse's D_x = ratio x D(F_z) (free-speed manoeuvres) [-]")
+
+
 @dataclass(frozen=True)
 class LinearLoadSensitivityCurve(GripCurve):
     """:func:`linear_load_sensitivity` with its three coefficients as parameters."""
 
     name: ClassVar[str] = "linear_load_sensitivity"
+    schema: ClassVar[type] = LinearLoadSensitivity
 
     @property
     def params(self) -> tuple[Entry, ...]:

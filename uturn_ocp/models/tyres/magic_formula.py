@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import casadi as ca
+from pydantic import Field
 
+from ...config.frozen import _Frozen
+from ...config.schema import SteerAngle
 from ..layout import Entry
 from .base import ForceLaw
 
@@ -21,13 +24,23 @@ def magic_formula(alpha, D, C, alpha_peak):
     return D * ca.sin(C * ca.atan(B * alpha))
 
 
+class MagicFormula(_Frozen):
+    """F_y = D(F_z) sin(C atan(B alpha)) with B = tan(pi/(2C))/alpha_peak."""
+
+    type: Literal["magic_formula"]
+    shape: Annotated[float, Field(gt=1, lt=2)] = Field(default=1.45, description="C, shape factor [-]")
+    alpha_peak: SteerAngle = Field(description="alpha_peak, slip angle of peak force [rad]")
+
+
 @dataclass(frozen=True)
 class MagicFormulaLaw(ForceLaw):
     """:func:`magic_formula` with the shape factor and the peak slip angle as parameters; the
     slip limit is the peak (the stable side of the curve). C-infinity."""
 
     name: ClassVar[str] = "magic_formula"
+    schema: ClassVar[type] = MagicFormula
     twice_differentiable: ClassVar[bool] = True
+    reaches_grip: ClassVar[bool] = True
 
     @property
     def params(self) -> tuple[Entry, ...]:

@@ -3,11 +3,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import ClassVar
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
+from pydantic import Field
 
 from ...config.errors import ProblemError
+from ...config.frozen import _Frozen
 from ...config.schema import value_at
 from ..layout import Entry
 from .base import LOAD_KEYS, GripCurve, key_values
@@ -85,12 +87,24 @@ def _fit(fz: tuple, fy_max: tuple) -> list[float]:
     return ConcaveTable.fit(fz, fy_max).params
 
 
+class GripTable(_Frozen):
+    """Measured points (F_z, D) interpolated smoothly, monotonically and concavely."""
+
+    type: Literal["table"]
+    fz: list[float] = Field(min_length=3, description="vertical loads F_z [N], increasing")
+    fy_max: list[float] = Field(min_length=3, description="peak lateral force D at each load [N]")
+    longitudinal_ratio: Annotated[float, Field(gt=0.2, le=3)] = Field(
+        default=1.0, description="mu_x / mu_y, longitudinal over lateral grip: the friction "
+        "ellipse's D_x = ratio x D(F_z) (free-speed manoeuvres) [-]")
+
+
 @dataclass(frozen=True)
 class TableCurve(GripCurve):
     """:class:`ConcaveTable` of ``n_points`` points, its knots, widths and coefficients the
     parameters."""
 
     name: ClassVar[str] = "table"
+    schema: ClassVar[type] = GripTable
     n_points: int = 3
     """The table size (the schema's smallest is 3 points: one interior knot)."""
 
