@@ -330,6 +330,32 @@ def test_a_plug_in_must_name_its_yaml_class_under_its_own_type():
         tyres.register(quarter_turn.QuarterTurn)
 
 
+def test_every_model_above_a_plug_in_union_is_rebuilt_with_it():
+    """``schema.HOLDERS`` (rebuilt, inner first, when a member is registered) is every schema
+    model with a plug-in field in it or in a model below it."""
+    from pydantic import BaseModel
+
+    from uturn_ocp.config import schema
+    from uturn_ocp.config.unions import PluginUnion
+    order: list = []
+
+    def holds(model) -> bool:  # post-order: a model after the models below it
+        found = False
+        for field in model.model_fields.values():
+            node = schema._annotation(field)
+            found |= isinstance(node, PluginUnion)
+            below = () if isinstance(node, PluginUnion) else \
+                (schema._members(node) if schema._is_union(node) else (schema._bare(node),))
+            found |= any(holds(m) for m in below
+                         if isinstance(m, type) and issubclass(m, BaseModel))
+        if found and model not in order:
+            order.append(model)
+        return found
+
+    holds(schema.Problem)
+    assert tuple(order) == schema.HOLDERS
+
+
 def test_every_bundled_type_is_in_the_schema_whatever_is_imported_first():
     """``uturn_ocp.config`` cannot import the layers that register the types, but importing
     any module of the package first runs ``uturn_ocp/__init__.py``, which imports them all:

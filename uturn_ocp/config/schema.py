@@ -279,10 +279,14 @@ def _union(path: str) -> PluginUnion:
     return UNIONS[path]
 
 
+HOLDERS = (Tyre, Problem)
+"""The models that hold a plug-in union, inner first: pydantic copies a nested model's built
+schema into its owner's, so a new member needs the owner rebuilt after it (tests/
+test_architecture.py checks that this lists every model with a plug-in union below it)."""
+
+
 def _rebuild() -> None:
-    """Rebuild the models that hold a plug-in union, inner first (pydantic copies a nested
-    model's built schema into its owner's, so the owner is rebuilt after it)."""
-    for model in (Tyre, Problem):
+    for model in HOLDERS:
         model.model_rebuild(force=True)
 
 
