@@ -617,6 +617,8 @@ def test_every_tyre_law_keeps_its_contract_and_is_in_the_schema():
         p, q = _symbols(curve.params)
         assert not ca.Function("D", [Fz, p], [curve.grip(Fz, q)]).has_free(), name
         assert callable(curve.check) and callable(curve.load_range), name
+        # the free-speed models read the longitudinal grip ratio of any grip curve
+        assert "longitudinal_ratio" in cls.schema.model_fields, name
     for name, cls in tyres.FORCE_LAWS.items():
         law = cls()
         p, q = _symbols(law.params)

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..models import PAIR, WHEELS, TyreModel, limit_reached
 from ..models import registry
+from ..ocp import MANOEUVRES
 from ..models.registry import FREE_PAIR
 from ..solve.nlp import Solution
 
@@ -61,6 +62,12 @@ class Result:
     vehicle: dict = field(default_factory=dict, repr=False)
     """What the figures draw of the car [SI]: ``a``, ``b`` (CG to the front and rear axle),
     ``track_front``, ``track_rear``, ``max_steer``, ``max_steer_rate``."""
+
+    @property
+    def free_speed(self) -> bool:
+        """Whether the manoeuvre it solved runs at free speed (its ``speed``, said once by the
+        manoeuvre: ``ocp.MANOEUVRES``)."""
+        return MANOEUVRES[self.manoeuvre].speed == "free"
 
     @classmethod
     def failure(cls, problem: str, model: str, status: str, message: str,

@@ -303,7 +303,7 @@ def pngs(results: dict[str, Result]) -> dict[str, bytes]:
         extra["sensitivities.png"] = png(tornado_figure(results))
     if rolls(results):
         extra["load_transfer.png"] = png(load_transfer_figure(results))
-    if any(getattr(r, "manoeuvre", "uturn") != "uturn" for r in results.values()):
+    if any(r.free_speed for r in results.values()):
         from .free_plots import FIGURES as FREE_FIGURES  # the free-speed runs' own figures
         drawable = {n: r for n, r in results.items() if r.trajectory}
         return {**{name: png(figure(drawable)) for name, figure in FREE_FIGURES.items()},

@@ -77,8 +77,7 @@ manoeuvre's own metrics (``ocp.free_speed.FreeSpeed.metrics``)."""
 
 def rows_of(results: dict) -> tuple:
     """The rows for these results: free-speed rows if any is a free-speed manoeuvre."""
-    free = any(getattr(r, "manoeuvre", "uturn") != "uturn" for r in results.values())
-    return FREE_ROWS if free else ROWS
+    return FREE_ROWS if any(r.free_speed for r in results.values()) else ROWS
 
 VERIFY_HEAD = (
     ("verification", "", lambda v: v.status),

@@ -21,6 +21,7 @@ import numpy as np
 from ..config.errors import ArgumentError
 from ..config.loader import override
 from ..config.schema import Problem
+from ..ocp import manoeuvre as manoeuvre_of
 from ..ocp.base import Start
 from . import nlp
 from .nlp import Solution
@@ -152,11 +153,11 @@ def start_point(name: str, problem: Problem, model: str, intervals: int | None =
 
 
 def starts_of(problem: Problem, starts: int) -> tuple[str, ...]:
-    """The first ``starts`` of ``STARTS`` the problem's manoeuvre has: the U-turn all of them;
-    a free-speed manoeuvre its default start only (the others are built on the U-turn's
-    circle, exit and objectives)."""
+    """The first ``starts`` of ``STARTS`` the problem's manoeuvre has: all of them for a
+    manoeuvre whose optima come in known branches (``branches``: the U-turn's, whose other
+    starts are built on its circle, exit and objectives), its default start only otherwise."""
     names = STARTS[:check_starts(starts)]
-    return names if problem.manoeuvre.type == "uturn" else names[:1]
+    return names if manoeuvre_of(problem).branches else names[:1]
 
 
 def distinct(times: list[float], tol: float = DISTINCT_TOL) -> int:

@@ -26,7 +26,11 @@ def key_values(problem, keys, skip: str) -> str:
 
 
 class GripCurve(ABC):
-    """D(F_z): the largest lateral force of one tyre at vertical load F_z [N]."""
+    """D(F_z): the largest lateral force of one tyre at vertical load F_z [N].
+
+    Its YAML class (``schema``) carries ``longitudinal_ratio`` too, lambda = D_x / D, which
+    the free-speed models read (``tyre.grip.longitudinal_ratio``; tests/test_architecture.py
+    checks that every registered curve's class has it)."""
 
     name: ClassVar[str]
     """The YAML ``tyre.grip.type``."""
