@@ -8,7 +8,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from uturn_ocp import cli
+from uturn_ocp.analysis import sensitivity
+from uturn_ocp.solve import nlp, strategies
 from uturn_ocp.config import bundled_problems
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,3 +81,22 @@ def straight_run_times(problem, model: str, intervals: int, length: float,
     assert a.success and b.success, (a.status, b.status)
     return a.final_time, b.final_time
 
+
+def derivatives_of(problem, model, intervals=20):
+    solution = strategies.solve_starts(problem, model, intervals=intervals)
+    assert solution.success, solution.status
+    return solution, sensitivity.of(solution)
+
+
+def finite_difference(solution, key, step=1e-5):
+    """Central differences of T and R_eff from warm re-solves on the same mesh and branch."""
+    entry = dict(sensitivity.design_keys(solution.problem))[key]
+    h = step * max(abs(entry), 1e-3)
+    out = []
+    for sign in (1, -1):
+        s = nlp.solve(sensitivity.with_value(solution.problem, key, entry + sign * h),
+                      solution.model, solution.transcription.intervals, warm=solution.warm,
+                      fractions=solution.transcription.fractions(solution.P))
+        assert s.success, (key, s.status)
+        out.append(np.array([s.final_time, s.metrics()["effective_radius"]]))
+    return (out[0] - out[1]) / (2 * h)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
+from helpers import derivatives_of, finite_difference
 from uturn_ocp.analysis.integrate import simulate
 from uturn_ocp.models import TyreModel, registry, steady_state
 from uturn_ocp.models.blocks import G
@@ -166,3 +167,18 @@ def test_a_rolling_model_gets_the_load_transfer_figure(problem, tmp_path):
     rolled = results[ROLL].trajectory
     # the declared transfer columns are the loads' own halves
     assert rolled["dFz_front"] == pytest.approx(0.5 * (rolled["Fz_fr"] - rolled["Fz_fl"]))
+
+
+@pytest.mark.slow
+def test_suspension_sensitivities_match_finite_differences(problem):
+    """The KKT derivatives of T and R_eff with respect to suspension values (a roll centre, a
+    bar, a damper) against central differences of warm re-solves on the same branch."""
+    case = uo.override(problem, {"solver.tol": 1e-12})
+    solution, s = derivatives_of(case, ROLL)
+    for key in ("vehicle.suspension.roll_centre_rear", "vehicle.suspension.anti_roll_front",
+                "vehicle.suspension.damping_front"):
+        fd = finite_difference(solution, key)
+        for i, out in enumerate(("final_time", "effective_radius")):
+            kkt = s.entries[key].derivatives[out]
+            scale = 1e-6 * s.values[out] / s.entries[key].value
+            assert abs(kkt - fd[i]) <= 1e-4 * max(abs(fd[i]), scale), (key, out, kkt, fd[i])

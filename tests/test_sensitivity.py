@@ -11,31 +11,11 @@ from uturn_ocp.analysis import kkt, sensitivity, sparse
 from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
 
-from helpers import bundled, run_cli
+from helpers import bundled, derivatives_of, finite_difference, run_cli
 
 N = 20
 LOAD_TRANSFER_KEYS = ("vehicle.cg_height", "vehicle.track_front", "vehicle.track_rear",
                       "vehicle.load_transfer_front")
-
-
-def derivatives_of(problem, model, intervals=N):
-    solution = strategies.solve_starts(problem, model, intervals=intervals)
-    assert solution.success, solution.status
-    return solution, sensitivity.of(solution)
-
-
-def finite_difference(solution, key, step=1e-5):
-    """Central differences of T and R_eff from warm re-solves on the same mesh and branch."""
-    entry = dict(sensitivity.design_keys(solution.problem))[key]
-    h = step * max(abs(entry), 1e-3)
-    out = []
-    for sign in (1, -1):
-        s = nlp.solve(sensitivity.with_value(solution.problem, key, entry + sign * h),
-                      solution.model, solution.transcription.intervals, warm=solution.warm,
-                      fractions=solution.transcription.fractions(solution.P))
-        assert s.success, (key, s.status)
-        out.append(np.array([s.final_time, s.metrics()["effective_radius"]]))
-    return (out[0] - out[1]) / (2 * h)
 
 
 @pytest.fixture(scope="module")
