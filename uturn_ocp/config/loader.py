@@ -160,8 +160,9 @@ def load(path: str | Path | None = None, overrides: Mapping[str, Any] | None = N
         raise attributed(exc, overrides, override_source) from None
 
 
-FILE_KEYS = ("file",)
-"""Keys whose value is a path: a relative one is relative to the problem file's folder."""
+FILE_KEYS = ("file", "tir")
+"""Keys whose value is a path (a road file, a tyre property file): a relative one is
+relative to the problem file's folder."""
 
 
 def _resolve_files(data: Any, folder: Path) -> Any:

@@ -10,14 +10,15 @@ from typing import Annotated, Any, get_args, get_origin
 
 from pydantic import BaseModel, ValidationError
 
-from . import fatrop, ipopt
+from . import fatrop, ipopt, tir
 from .errors import NO_VALUE, ProblemError
 from .schema import Problem, _annotation, _bare, _is_union, _members
 from .unions import PluginUnion
 
 
 def parse(data: Any, source: str = "<problem>") -> Problem:
-    """Validate a plain mapping (e.g. from YAML) into a :class:`Problem` (schema only)."""
+    """Validate a plain mapping (e.g. from YAML) into a :class:`Problem` (schema only; a
+    ``tyre.tir`` file is read and checked by ``config.tir``, its refusals naming the file)."""
     try:
         problem = Problem.model_validate(require_mapping(data, source))
     except ValidationError as exc:
@@ -26,6 +27,8 @@ def parse(data: Any, source: str = "<problem>") -> Problem:
         check_solver_options(problem.solver)
     except ProblemError as exc:
         raise exc.with_source(source) from None
+    if problem.tyre.tir is not None:  # a bad .tir is its own one-line error, from the file
+        tir.cached_tir(problem.tyre.tir)
     return problem
 
 

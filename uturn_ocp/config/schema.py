@@ -20,7 +20,7 @@ import re
 import types
 from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origin
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, model_validator
 
 from .frozen import _Frozen
 from .errors import ArgumentError
@@ -133,10 +133,60 @@ COMBINED = PluginUnion("tyre.combined")
 """The combined-slip models, ``tyre.combined.type`` (``models.tyres.COMBINED``)."""
 
 
+TIR_TYPE = "mf61"
+"""The ``type`` of the grip curve, the lateral law and the combined-slip model a ``.tir``
+file gives (``models/tyres/mf61_law.py`` registers them): with ``tyre.tir`` each of the
+three defaults to it."""
+
+_SCALE = Annotated[float, Field(ge=0, le=10)]
+_SCALE_POSITIVE = Annotated[float, Field(gt=0, le=10)]
+
+
+class TirScaling(_Frozen):
+    """The Magic Formula scaling factors (``tyre.scaling``, with ``tyre.tir``): each multiplies
+    the file's own factor of that name (default 1: the file as it is), so LMUY: 1.05 is "5 %
+    more lateral grip" (a sweep or a sensitivity re-solves on the same build)."""
+
+    LFZO: Annotated[float, Field(ge=0.2, le=5)] = Field(
+        default=1.0, description="nominal load F_z0' = LFZO FNOMIN [-]")
+    LMUX: _SCALE_POSITIVE = Field(default=1.0, description="peak friction mu_x [-]")
+    LMUY: _SCALE_POSITIVE = Field(default=1.0, description="peak friction mu_y [-]")
+    LKX: _SCALE_POSITIVE = Field(default=1.0, description="slip stiffness K_xk [-]")
+    LKY: _SCALE_POSITIVE = Field(default=1.0, description="cornering stiffness K_ya [-]")
+    LKYC: _SCALE = Field(default=1.0, description="camber stiffness K_yg [-]")
+    LCX: Annotated[float, Field(gt=0.5, lt=2)] = Field(default=1.0, description="shape "
+                                                       "factor C_x (C_x must stay in (1, 2)) [-]")
+    LCY: Annotated[float, Field(gt=0.5, lt=2)] = Field(default=1.0, description="shape "
+                                                       "factor C_y (C_y must stay in (1, 2)) [-]")
+    LEX: _SCALE = Field(default=1.0, description="curvature factor E_x [-]")
+    LEY: _SCALE = Field(default=1.0, description="curvature factor E_y [-]")
+    LHX: _SCALE = Field(default=1.0, description="horizontal shift S_Hx [-]")
+    LHY: _SCALE = Field(default=1.0, description="horizontal shift S_Hy [-]")
+    LVX: _SCALE = Field(default=1.0, description="vertical shift S_Vx [-]")
+    LVY: _SCALE = Field(default=1.0, description="vertical shift S_Vy [-]")
+    LXAL: _SCALE = Field(default=1.0, description="combined slip: alpha's effect on F_x [-]")
+    LYKA: _SCALE = Field(default=1.0, description="combined slip: kappa's effect on F_y [-]")
+    LVYKA: _SCALE = Field(default=1.0, description="combined slip: kappa-induced F_y [-]")
+
+
 class Tyre(_Frozen):
     """The tyre: its grip curve, its lateral force law and its combined-slip model, each one of
-    the YAML classes registered under its ``type`` (``models/tyres/<law>.py``)."""
+    the YAML classes registered under its ``type`` (``models/tyres/<law>.py``). With ``tir``,
+    a Magic Formula 6.1/6.2 property file, all three are the file's (``type: mf61``, the
+    default then; another type is refused by ``models.validity``), at ``pressure`` and with
+    the ``scaling`` factors; ``null`` for one of the three means its default."""
 
+    tir: Optional[str] = Field(
+        default=None, description="path of a Magic Formula 6.1/6.2 tyre property file "
+        "(.tir), relative to the problem file's folder (on the command line, to the working "
+        "directory); with it the grip curve, the lateral law and the combined-slip model are "
+        "the file's MF 6.1 (docs/tyres.md) [-]")
+    pressure: Optional[Annotated[float, Field(ge=1e4, le=1e6)]] = Field(
+        default=None, description="inflation pressure, with tyre.tir [Pa]; null means the "
+        "file's INFLPRES (NOMPRES where it has none)")
+    scaling: TirScaling = Field(
+        default_factory=TirScaling, description="Magic Formula scaling factors, with "
+        "tyre.tir, each multiplying the file's [-]")
     grip: Annotated[Any, GRIP]
     law: Annotated[Any, LAW] = Field(  # the YAML of the default, validated as given
         default={"type": "magic_formula", "alpha_peak": math.radians(8)}, validate_default=True)
@@ -144,6 +194,15 @@ class Tyre(_Frozen):
         default={"type": "ellipse"}, validate_default=True,
         description="combined longitudinal and lateral grip at free speed [-]: ellipse "
         "(default) or magic_formula (needs tyre.law.type magic_formula)")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _file_parts(cls, data: Any) -> Any:
+        """With ``tir``, a missing (or null) grip, law or combined is the file's."""
+        if isinstance(data, dict) and data.get("tir") is not None:
+            data = {**data, **{part: {"type": TIR_TYPE} for part in ("grip", "law", "combined")
+                               if data.get(part) is None}}
+        return data
 
 
 class Road(_Frozen):

@@ -35,6 +35,7 @@ import os
 import re
 import stat
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
@@ -329,6 +330,22 @@ def _checked(sections, lines, source: str, last: int) -> TirFile:
         if value is not NO_VALUE and not (isinstance(value, float) and value > 0):
             raise ProblemError(where(section, key), value, "must be a number > 0", source)
     return TirFile(source, int(fittyp), sections, lines)
+
+
+def cached_tir(path: str | Path) -> TirFile:
+    """:func:`read_tir`, read once per version of the file (its resolved path, size and
+    modification time): a problem's parameters, its checks and a sweep's points ask for it
+    again and again. A file that cannot be read is refused by :func:`read_tir` each time."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return read_tir(path)
+    return _cached(str(Path(path).resolve()), info.st_size, info.st_mtime_ns)
+
+
+@lru_cache(maxsize=16)
+def _cached(path: str, size: int, mtime_ns: int) -> TirFile:
+    return read_tir(path)
 
 
 def read_tir(path: str | Path) -> TirFile:

@@ -89,6 +89,32 @@ SLIP = PathLimit("slip", "rad", 2, -1.0, 1.0, "axle slip angles within the slip 
 WHEEL_LOAD = PathLimit("wheel_load", "N", 4, 0.0, np.inf, "no tyre pulls on the road", TYRES)
 
 
+def slip_rows(tyre: TyreModel, alpha_f, alpha_r, Fz, q) -> tuple[PathLimit, object, object]:
+    """(the slip limit, |alpha| / limit rows, the limit of each row [rad]): :data:`SLIP`, one
+    row per axle, where the law's limit is one number; with a load-dependent limit
+    (``ForceLaw.load_dependent_slip``) one row per tyre, each axle's slip angle over the
+    limit at that tyre's load ``Fz`` (4,) [N], but one row for an axle whose two loads are
+    the same expression (a bicycle's), so that no two constraint rows are identical (LICQ)."""
+    if not tyre.load_dependent_slip:
+        limit = tyre.slip_limit(q)
+        return SLIP, ca.vertcat(alpha_f, alpha_r) / limit, ca.repmat(limit, 2, 1)
+    rows, limits, parts = [], [], []
+    for axle, alpha, pair in (("front axle", alpha_f, (0, 1)), ("rear axle", alpha_r, (2, 3))):
+        same = ca.is_equal(Fz[pair[0]], Fz[pair[1]], SAME_LOAD_DEPTH)
+        for i in pair[:1] if same else pair:
+            limit = tyre.slip_limit(q, Fz[i])
+            rows.append(alpha / limit)
+            limits.append(limit)
+            parts.append(axle if same else TYRES[i])
+    limit = PathLimit("slip", "rad", len(rows), -1.0, 1.0, "slip angles within the slip limit "
+                      "at each tyre's load", tuple(parts))
+    return limit, ca.vertcat(*rows), ca.vertcat(*limits)
+
+
+SAME_LOAD_DEPTH = 8
+"""How deep two load expressions are compared to find them the same (``ca.is_equal``)."""
+
+
 @dataclass(frozen=True, eq=False)
 class VehicleModel:
     """A built model: the named Function ``f`` and the layouts of its vectors."""
@@ -189,10 +215,12 @@ def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
     xdot = layout.stack({**chassis(xs, us, Fy, q), **own})
     alg = zs["ay"] - lateral_acceleration(xs["delta"], Fyf, Fyr, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
-    slip_lim = tyre.slip_limit(q)
-    limits = {"slip": (ca.vertcat(alpha_f, alpha_r), slip_lim), "wheel_load": (Fz, q["m"] * G)}
-    h = ca.vertcat(*[limits[lim.name][0] / limits[lim.name][1] for lim in path_limits])
-    h_scale = ca.vertcat(*[ca.repmat(limits[lim.name][1], lim.size, 1) for lim in path_limits])
+    slip, slip_h, slip_scale = slip_rows(tyre, alpha_f, alpha_r, Fz, q)
+    path_limits = tuple(slip if lim is SLIP else lim for lim in path_limits)
+    limits = {"slip": (slip_h, slip_scale),
+              "wheel_load": (Fz / (q["m"] * G), ca.repmat(q["m"] * G, 4, 1))}
+    h = ca.vertcat(*[limits[lim.name][0] for lim in path_limits])
+    h_scale = ca.vertcat(*[limits[lim.name][1] for lim in path_limits])
     own_y = output_values(xs, zs["ay"], q) if outputs else {}
     y = ca.vertcat(alpha_f, alpha_r, Fz, Fy, D, *[own_y[name] for name in outputs.names])
     f = ca.Function(name, [x, u, z, p], [xdot, alg, h, h_scale, y],

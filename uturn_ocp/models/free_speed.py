@@ -21,11 +21,11 @@ import casadi as ca
 import numpy as np
 
 from .base import (CHASSIS_PARAMS, SLIP, STEER_PARAMS, TYRES, WHEEL_LOAD, PathLimit,
-                   VehicleModel)
+                   VehicleModel, slip_rows)
 from .blocks import (G, WHEELS, downforce, drag, free_speed_loads, slip_angles,
                      tyre_force_sums, wheel_shares)
 from .layout import Entry, Layout
-from .tyres import TyreModel
+from .tyres import TyreModel, longitudinal_ratio
 
 STATES = Layout.of(
     Entry("s", "m", "distance along the road centre line (the independent variable)"),
@@ -76,7 +76,7 @@ def drive_force_max(problem) -> float:
 
 VEHICLE = CHASSIS_PARAMS + STEER_PARAMS + Layout.of(
     Entry("mu_ratio", "-", "longitudinal over lateral grip mu_x/mu_y",
-          source="tyre.grip.longitudinal_ratio"),
+          source="tyre.grip.longitudinal_ratio", derive=longitudinal_ratio),
     Entry("CdA", "m^2", "drag area", source="vehicle.aero.drag_area"),
     Entry("ClA", "m^2", "downforce area", source="vehicle.aero.lift_area"),
     Entry("aero_front", "-", "front share of the downforce", source="vehicle.aero.balance_front"),
@@ -162,7 +162,7 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
     combined-slip magic formula weights F_y0, and its residuals fix the slip ratios)."""
     Fy0 = [tyre.force(alpha[i], Fz[i], q) for i in range(4)]
     D_x = [q["mu_ratio"] * tyre.grip(Fz[i], q) for i in range(4)]
-    return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q)
+    return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz)
 
 
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
@@ -208,8 +208,10 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     # transcription divides each algebraic equation by its variable's scale
     alg = ca.vertcat(ax - FX / m, ay - FY / m,
                      slip_residual * (q["kappa_peak"] / ref if combined else 1.0))
+    slip, slip_h, slip_scale = slip_rows(tyre, alpha_f, alpha_r, Fz, q)
+    path_limits = tuple(slip if lim is SLIP else lim for lim in path_limits)
     limits = {
-        "slip": (ca.vertcat(alpha_f, alpha_r) / tyre.slip_limit(q), tyre.slip_limit(q)),
+        "slip": (slip_h, slip_scale),
         "ellipse": ((Fx * Fx + lam * lam * (Fy * Fy - D * D)) / (ref * ref), 1.0),
         "wheel_load": (Fz / (m * G), m * G),
         "power": (xs["F_drive"] * V / q["P_max"], q["P_max"]),
@@ -218,7 +220,8 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
         "speed": (V, 1.0),
     }
     h = ca.vertcat(*[limits[lim.name][0] for lim in path_limits])
-    h_scale = ca.vertcat(*[ca.repmat(limits[lim.name][1], lim.size, 1) for lim in path_limits])
+    h_scale = ca.vertcat(*[limits[lim.name][1] if lim is slip else
+                           ca.repmat(limits[lim.name][1], lim.size, 1) for lim in path_limits])
     D_safe = ca.fmax(D, 1e-6)
     grip = ca.sqrt((Fx / (lam * D_safe)) ** 2 + (Fy / D_safe) ** 2)
     y = ca.vertcat(alpha_f, alpha_r, Fz, Fx, Fy, D, grip, kappa, xs["F_drive"] * V, a_t, a_n)

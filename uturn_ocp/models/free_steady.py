@@ -18,7 +18,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .base import VehicleModel
+from .base import TYRES, VehicleModel, slip_rows
 from .blocks import G, free_speed_loads, slip_angles, wheel_shares
 from .free_speed import SLIP_RATIOS, body_forces, tyre_forces
 from .layout import Entry, Layout
@@ -104,7 +104,10 @@ def _solver(model: VehicleModel):
                        / (lam * mg / 4) ** 2, -np.inf, 0.0))
     else:  # F_x = G_xa F_x0(kappa) at every tyre; |kappa| <= kappa_peak by the bounds on w
         blocks.append(("slip_ratio", f["residual"] / (lam * mg / 4), 0.0, 0.0))
-    blocks += [("slip", f["alpha"] / model.tyre.slip_limit(q), -1.0, 1.0),
+    slip, slip_h, _ = slip_rows(model.tyre, f["alpha"][0], f["alpha"][1], f["Fz"], q)
+    front = sum(part in ("front axle",) + TYRES[:2] for part in slip.parts)
+    blocks += [("slip_front", slip_h[:front], -1.0, 1.0),
+               ("slip_rear", slip_h[front:], -1.0, 1.0),
                ("load", f["Fz"] / mg, 0.0, np.inf),
                ("power", v["F_drive"] * V / q["P_max"], -np.inf, 1.0),
                ("drive", v["F_drive"] / q["F_drive_max"], 0.0, 1.0),
@@ -166,5 +169,5 @@ def _limit(g: dict) -> str:
     if "grip" in g:
         front, rear = max(g["grip"][:2]), max(g["grip"][2:])
     else:
-        front, rear = abs(g["slip"][0]), abs(g["slip"][1])
+        front, rear = max(abs(g["slip_front"])), max(abs(g["slip_rear"]))
     return "front_grip" if front >= rear else "rear_grip"

@@ -17,7 +17,7 @@ from typing import Any, Mapping
 from ..config.errors import ProblemError
 from ..config.schema import Problem
 from . import suspension
-from .tyres import COMBINED, TyreModel
+from .tyres import COMBINED, TyreModel, check_parts
 
 
 def check(problem: Problem, max_wheel_load: float, source: str = "<problem>",
@@ -29,6 +29,7 @@ def check(problem: Problem, max_wheel_load: float, source: str = "<problem>",
     ``override_source``), the value and the bound, and the other keys involved."""
     changed = list(overrides or ())
     try:
+        check_parts(problem)
         _check_combined(problem)
         suspension.check(problem, changed)
         TyreModel.of(problem.tyre).grip_curve.check(problem, max_wheel_load, changed)

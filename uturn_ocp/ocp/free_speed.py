@@ -26,7 +26,7 @@ from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry
 from ..models.steady_state import SteadyState
 from ..models.free_speed import drive_front_share
-from ..models.tyres import TyreModel
+from ..models.tyres import TyreModel, longitudinal_ratio
 from .base import Horizon, Ocp, Start
 
 CONTROL_WEIGHT = 1e-4
@@ -419,7 +419,7 @@ def slip_ratios(problem: Problem, F) -> dict:
     brake = np.asarray(wheel_shares(v.brakes.balance_front)).ravel()
     out = {}
     for i, w in enumerate(WHEELS):
-        D_x = problem.tyre.grip.longitudinal_ratio * float(tyre.grip(loads[0 if i < 2 else 1],
+        D_x = longitudinal_ratio(problem) * float(tyre.grip(loads[0 if i < 2 else 1],
                                                                         values))
         share = np.where(F >= 0, drive[i], brake[i])
         out[f"kappa_{w}"] = tyre.combined.start_slip_ratio(share * F, D_x, combined)

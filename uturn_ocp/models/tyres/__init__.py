@@ -28,12 +28,13 @@ from .dugoff import DugoffLaw, dugoff
 from .ellipse import FrictionEllipse
 from .linear_load_sensitivity import LinearLoadSensitivityCurve, linear_load_sensitivity
 from .magic_formula import MagicFormulaLaw, magic_formula
+from .mf61_law import TirCombinedModel, TirGripCurve, TirLateralLaw, check_parts
 from .table import ConcaveTable, TableCurve
 
 __all__ = ["GRIP_CURVES", "FORCE_LAWS", "COMBINED", "register", "unregister", "TyreModel",
            "GripCurve", "ForceLaw", "CombinedModel", "ConcaveTable", "linear_load_sensitivity",
            "magic_formula", "dugoff", "combined_weights", "longitudinal_magic_formula",
-           "slip_ratio_of"]
+           "slip_ratio_of", "check_parts", "longitudinal_ratio"]
 
 
 GRIP_CURVES: dict[str, type[GripCurve]] = {}
@@ -80,9 +81,9 @@ def unregister(*laws: type) -> None:
         schema.unregister(section, law.name)
 
 
-register(LinearLoadSensitivityCurve, TableCurve)
-register(MagicFormulaLaw, DugoffLaw)
-register(FrictionEllipse, MagicFormulaCombined)
+register(LinearLoadSensitivityCurve, TableCurve, TirGripCurve)
+register(MagicFormulaLaw, DugoffLaw, TirLateralLaw)
+register(FrictionEllipse, MagicFormulaCombined, TirCombinedModel)
 
 
 @dataclass(frozen=True)
@@ -121,15 +122,26 @@ class TyreModel:
         """D(F_z) [N] given the parameter dict ``q`` (name -> symbol or float)."""
         return self.grip_curve.grip(Fz, q)
 
-    def force(self, alpha, Fz, q: dict):
-        """Lateral force F_y(alpha, F_z) of one tyre [N]."""
-        return self.law.force(alpha, Fz, self.grip(Fz, q), q)
+    def force(self, alpha, Fz, q: dict, gamma=0.0):
+        """Lateral force F_y(alpha, F_z, gamma) of one tyre [N] (signs: ``ForceLaw.force``)."""
+        return self.law.force(alpha, Fz, self.grip(Fz, q), q, gamma)
 
     @property
     def twice_differentiable(self) -> bool:
         """Whether F_y is C2 in the slip and the load (``ForceLaw.twice_differentiable``)."""
         return self.law.twice_differentiable
 
-    def slip_limit(self, q: dict):
-        """Largest allowed |alpha| [rad]: the stable side of the curve."""
-        return self.law.slip_limit(q)
+    def slip_limit(self, q: dict, Fz=None):
+        """Largest allowed |alpha| [rad]: the stable side of the curve (at load ``Fz`` [N]
+        where the law's limit depends on it: ``ForceLaw.load_dependent_slip``)."""
+        return self.law.slip_limit(q, Fz)
+
+    @property
+    def load_dependent_slip(self) -> bool:
+        """Whether the slip limit depends on the tyre's load (``ForceLaw``)."""
+        return self.law.load_dependent_slip
+
+
+def longitudinal_ratio(problem) -> float:
+    """lambda = D_x / D [-] of a problem's tyre (``GripCurve.longitudinal_ratio``)."""
+    return TyreModel.of(problem.tyre).grip_curve.longitudinal_ratio(problem)

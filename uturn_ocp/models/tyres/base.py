@@ -58,6 +58,11 @@ class GripCurve(ABC):
         (and concave): name the key to change (one of ``changed``, the overridden keys, if
         any is involved), what it must be, and the other keys involved with their values."""
 
+    def longitudinal_ratio(self, problem) -> float:
+        """lambda = D_x / D [-], the free-speed models' ``mu_ratio``: the section's
+        ``longitudinal_ratio`` (a curve with data of its own may derive it)."""
+        return problem.tyre.grip.longitudinal_ratio
+
     def load_range(self, section) -> tuple[float, float] | None:
         """The loads [N] the curve's data cover, beyond which it extrapolates (None: a
         formula, valid at any load)."""
@@ -77,6 +82,11 @@ class ForceLaw(ABC):
     twice_differentiable: ClassVar[bool]
     """Whether F_y is C2 in the slip and the load (second-order results such as parametric
     sensitivities assume it)."""
+    load_dependent_slip: ClassVar[bool] = False
+    """Whether the slip limit depends on the tyre's load (the MF 6.1 law's peak slip angle
+    grows with load): the models then bound each tyre's |alpha| by the limit at its own load,
+    one row per tyre (one per axle where an axle's two tyres carry the same load), else each
+    axle's by one limit."""
 
     @classmethod
     def of(cls, section) -> "ForceLaw":
@@ -89,12 +99,19 @@ class ForceLaw(ABC):
         """Its parameters, each with its YAML source."""
 
     @abstractmethod
-    def force(self, alpha, Fz, D, q: dict):
-        """F_y [N] at slip angle ``alpha`` [rad], load ``Fz`` [N] and grip ``D`` = D(F_z) [N]."""
+    def force(self, alpha, Fz, D, q: dict, gamma=0.0):
+        """F_y [N] at slip angle ``alpha`` [rad], load ``Fz`` [N], grip ``D`` = D(F_z) [N] and
+        camber ``gamma`` [rad]. Signs (the models' axes, x forward, y left): a positive slip
+        angle gives a positive F_y, and so does a positive camber, the wheel's top leaning to
+        the left (+y), so the camber thrust points where the wheel leans. A wheel's static
+        camber c (negative: top inwards) is gamma = c on a left wheel and -c on a right one.
+        ``gamma = 0`` (a float) must give exactly the law's pure-slip expression."""
 
     @abstractmethod
-    def slip_limit(self, q: dict):
-        """The largest allowed |alpha| [rad]: the stable side of the curve."""
+    def slip_limit(self, q: dict, Fz=None):
+        """The largest allowed |alpha| [rad]: the stable side of the curve, at load ``Fz``
+        [N] where the law's limit depends on it (``load_dependent_slip``; else ``Fz`` is
+        ignored and may be None)."""
 
 
 class CombinedModel(ABC):
@@ -128,10 +145,11 @@ class CombinedModel(ABC):
         """Its parameters, each with its YAML source."""
 
     @abstractmethod
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict) -> tuple[Any, Any]:
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None) -> tuple[Any, Any]:
         """(F_y (n,), residual (n,) or (0,)) [N] of n tyres at slip angles ``alpha`` [rad],
         slip ratios ``kappa`` [-] (empty without ``slip_ratios``), asked longitudinal forces
-        ``Fx`` [N], pure-slip lateral forces ``Fy0`` [N] and longitudinal grips ``D_x`` [N];
+        ``Fx`` [N], pure-slip lateral forces ``Fy0`` [N], longitudinal grips ``D_x`` [N] and
+        loads ``Fz`` [N] (a model whose weights depend on the load reads them);
         ``residual == 0`` fixes the slip ratios."""
 
     def start_slip_ratio(self, Fx, D_x, q: dict):

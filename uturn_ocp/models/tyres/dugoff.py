@@ -12,6 +12,7 @@ from ...config.frozen import _Frozen
 from ...config.schema import SteerAngle
 from ..layout import Entry
 from .base import ForceLaw
+from .magic_formula import CAMBER_STIFFNESS, camber_thrust
 
 _DUGOFF_EPS = 1e-8
 
@@ -42,6 +43,7 @@ class Dugoff(_Frozen):
         description="c_alpha, cornering stiffness per unit load C_alpha/F_z [1/rad]"
     )
     slip_limit: SteerAngle = Field(description="largest allowed |alpha| [rad]")
+    camber_stiffness: Annotated[float, Field(ge=-5, le=5)] = CAMBER_STIFFNESS
 
 
 @dataclass(frozen=True)
@@ -60,10 +62,18 @@ class DugoffLaw(ForceLaw):
         return (
             Entry("c_alpha", "1/rad", "cornering stiffness per unit load",
                   source="tyre.law.cornering_stiffness"),
-            Entry("slip_limit", "rad", "largest allowed |alpha|", source="tyre.law.slip_limit"))
+            Entry("slip_limit", "rad", "largest allowed |alpha|", source="tyre.law.slip_limit"),
+            Entry("c_gamma", "1/rad", "camber stiffness per unit load",
+                  source="tyre.law.camber_stiffness"))
 
-    def force(self, alpha, Fz, D, q: dict):
+    def force(self, alpha, Fz, D, q: dict, gamma=0.0):
+        """Camber as an equivalent slip: alpha + (c_gamma / c_alpha) gamma, which gives the
+        camber thrust c_gamma F_z gamma at zero slip to first order (the curve moves, its
+        saturation D stays)."""
+        thrust = camber_thrust(q["c_gamma"], Fz, gamma)
+        if not (isinstance(thrust, float) and thrust == 0):
+            alpha = alpha + thrust / (q["c_alpha"] * Fz)
         return dugoff(alpha, Fz, D, q["c_alpha"])
 
-    def slip_limit(self, q: dict):
+    def slip_limit(self, q: dict, Fz=None):
         return q["slip_limit"]

@@ -15,13 +15,33 @@ from ..layout import Entry
 from .base import ForceLaw
 
 
-def magic_formula(alpha, D, C, alpha_peak):
-    """F_y = D sin(C atan(B alpha)), B = tan(pi/(2C)) / alpha_peak [N].
+def magic_formula(alpha, D, C, alpha_peak, camber_thrust=0.0):
+    """F_y = D sin(C atan(B (alpha + S_H))), B = tan(pi/(2C)) / alpha_peak [N].
 
-    The peak D is reached at alpha = alpha_peak for every load (C in (1, 2)).
+    The peak D is reached at alpha = alpha_peak - S_H for every load (C in (1, 2)). Camber
+    enters as Pacejka's horizontal shift S_H = F_gamma / (B C D), the slip that gives the
+    camber thrust ``camber_thrust`` F_gamma [N] at zero slip to first order (MF 6.1's
+    4.E27 with S_Vg = 0): the curve moves, its peak D stays. 0 (a float) leaves the
+    pure-slip expression exactly as it was.
     """
     B = ca.tan(math.pi / (2 * C)) / alpha_peak
+    if not (isinstance(camber_thrust, (int, float)) and camber_thrust == 0):
+        alpha = alpha + camber_thrust / (B * C * D)
     return D * ca.sin(C * ca.atan(B * alpha))
+
+
+def camber_thrust(c_gamma, Fz, gamma):
+    """F_gamma = c_gamma F_z gamma [N]: the camber thrust at zero slip of a camber stiffness
+    ``c_gamma`` per unit load [1/rad]; exactly 0.0 (a float) when ``gamma`` is."""
+    if isinstance(gamma, (int, float)) and gamma == 0:
+        return 0.0
+    return c_gamma * Fz * gamma
+
+
+CAMBER_STIFFNESS = Field(
+    default=0.0, description="c_gamma, camber stiffness per unit load C_gamma / F_z [1/rad]: "
+    "the camber thrust F_y = c_gamma F_z gamma at zero slip (gamma > 0, the top of the wheel "
+    "leaning to the left, pushes left); 0 (default): no camber effect")
 
 
 class MagicFormula(_Frozen):
@@ -30,6 +50,7 @@ class MagicFormula(_Frozen):
     type: Literal["magic_formula"]
     shape: Annotated[float, Field(gt=1, lt=2)] = Field(default=1.45, description="C, shape factor [-]")
     alpha_peak: SteerAngle = Field(description="alpha_peak, slip angle of peak force [rad]")
+    camber_stiffness: Annotated[float, Field(ge=-5, le=5)] = CAMBER_STIFFNESS
 
 
 @dataclass(frozen=True)
@@ -47,10 +68,13 @@ class MagicFormulaLaw(ForceLaw):
         return (
             Entry("mf_shape", "-", "magic-formula shape factor C", source="tyre.law.shape"),
             Entry("alpha_peak", "rad", "slip angle of the peak force",
-                  source="tyre.law.alpha_peak"))
+                  source="tyre.law.alpha_peak"),
+            Entry("c_gamma", "1/rad", "camber stiffness per unit load",
+                  source="tyre.law.camber_stiffness"))
 
-    def force(self, alpha, Fz, D, q: dict):
-        return magic_formula(alpha, D, q["mf_shape"], q["alpha_peak"])
+    def force(self, alpha, Fz, D, q: dict, gamma=0.0):
+        return magic_formula(alpha, D, q["mf_shape"], q["alpha_peak"],
+                             camber_thrust(q["c_gamma"], Fz, gamma))
 
-    def slip_limit(self, q: dict):
+    def slip_limit(self, q: dict, Fz=None):
         return q["alpha_peak"]
