@@ -363,7 +363,7 @@ def test_an_unregistered_manoeuvre_or_law_is_refused(tmp_path):
     error = _refusal(_write(tmp_path, lambda d: d["tyre"].update(
         grip={"type": constant_mu.NAME, "mu": 1.4})))
     assert error.path == "tyre.grip.type" and error.allowed == (
-        "must be one of 'linear_load_sensitivity', 'table'")
+        "must be one of 'linear_load_sensitivity', 'table', 'mf61'")
 
 
 def test_a_plug_in_must_name_its_yaml_class_under_its_own_type():
@@ -582,12 +582,17 @@ def _allowed_types(path: str) -> list[str]:
     with pytest.raises(uo.ProblemError) as err:
         uo.config.parse(data)
     assert err.value.path == f"{path}.type", err.value
-    return re.findall(r"'([a-z_]+)'", err.value.allowed)
+    return re.findall(r"'([a-z_0-9]+)'", err.value.allowed)
 
 
 def _symbols(entries) -> dict:
     layout = Layout(tuple(entries))
     return layout.symbols("p")
+
+
+TYRE_FILE_KEYS = ("tyre.tir", "tyre.scaling.", "tyre.pressure")
+"""The keys of the tyre file's parts (``models/tyres/mf61_law.py``), which its grip curve,
+law and combined model share."""
 
 
 def test_every_tyre_law_keeps_its_contract_and_is_in_the_schema():
@@ -609,7 +614,8 @@ def test_every_tyre_law_keeps_its_contract_and_is_in_the_schema():
             assert law == cls() and hash(law) == hash(cls()), name
             assert callable(cls.of), name
             assert all(isinstance(e, Entry) for e in law.params), name
-            assert all(e.source and e.source.startswith(f"tyre.{section}")
+            # its own section's keys, or the tyre file's (tyre.tir, tyre.scaling, tyre.pressure)
+            assert all(e.source and e.source.startswith((f"tyre.{section}",) + TYRE_FILE_KEYS)
                        for e in law.params), name
     Fz, alpha, D = ca.SX.sym("Fz"), ca.SX.sym("alpha"), ca.SX.sym("D")
     for name, cls in tyres.GRIP_CURVES.items():
@@ -631,13 +637,15 @@ def test_every_tyre_law_keeps_its_contract_and_is_in_the_schema():
         assert cls.lateral_laws is None or set(cls.lateral_laws) <= set(tyres.FORCE_LAWS), name
         p, q = _symbols(model.params + (Entry("mu_ratio"),))
         n = 2
-        a, kappa, Fx, Fy0, D_x = (ca.SX.sym(s, n) for s in ("a", "k", "Fx", "Fy0", "Dx"))
+        a, kappa, Fx, Fy0, D_x, Fz_ = (ca.SX.sym(s, n)
+                                       for s in ("a", "k", "Fx", "Fy0", "Dx", "Fz"))
         Fy, residual = model.forces([a[i] for i in range(n)],
                                     [kappa[i] for i in range(n)] if cls.slip_ratios else [],
                                     [Fx[i] for i in range(n)], [Fy0[i] for i in range(n)],
-                                    [D_x[i] for i in range(n)], q)
+                                    [D_x[i] for i in range(n)], q, [Fz_[i] for i in range(n)])
         assert Fy.shape == (n, 1) and residual.shape == ((n, 1) if cls.slip_ratios else (0, 1))
-        assert not ca.Function("c", [a, kappa, Fx, Fy0, D_x, p], [Fy, residual]).has_free()
+        assert not ca.Function("c", [a, kappa, Fx, Fy0, D_x, Fz_, p],
+                               [Fy, residual]).has_free()
         if cls.slip_ratios:  # their bound and scale, and a start value
             assert "kappa_peak" in Layout(model.params).names, name
             assert cls.start_slip_ratio is not tyres.CombinedModel.start_slip_ratio, name

@@ -8,6 +8,8 @@ import pytest
 
 import uturn_ocp as uo
 from uturn_ocp.models import tyres
+from uturn_ocp.config.tir import read_tir
+from uturn_ocp.models.tyres import mf61
 
 
 def test_magic_formula_peaks_at_alpha_peak_with_value_D():
@@ -92,6 +94,14 @@ def test_tyre_model_symbolic_and_numeric_agree(path):
     grip, law = problem.tyre.grip, problem.tyre.law
     for a, load in [(0.03, 400.0), (-0.1, 1200.0), (0.2, 2100.0)]:
         D_sym, F_sym, lim_sym = (float(v) for v in f(a, load, values))
+        if grip.type == "mf61":  # the file's tyre (left, TYRESIDE 'LEFT'): F(a) = F_file(-a)
+            coeffs = read_tir(problem.tyre.tir).coefficients()
+            assert D_sym == pytest.approx(float(mf61.grip(load, coeffs)), rel=1e-12)
+            assert F_sym == pytest.approx(float(mf61.lateral_pure(-a, load, 0.0, coeffs)),
+                                          rel=1e-12)
+            Fz0 = coeffs["FNOMIN"]  # the law's limit without a load: at the nominal load
+            assert lim_sym == pytest.approx(float(mf61.peak_slip_angle(Fz0, coeffs)), rel=1e-12)
+            continue
         if grip.type == "linear_load_sensitivity":
             D = load * (grip.mu_nom + grip.k_mu * (load - grip.fz_nom) / grip.fz_nom)
         else:

@@ -109,14 +109,16 @@ class TyreModel:
 
     @property
     def params(self) -> Layout:
-        """The grip curve's parameters, then the force law's."""
-        return Layout(self.grip_curve.params + self.law.params)
+        """The grip curve's parameters, then the force law's (an entry both declare, the
+        file's coefficients of ``tyre.tir``, once)."""
+        return Layout(tuple(dict.fromkeys(self.grip_curve.params + self.law.params)))
 
     @property
     def combined_params(self) -> Layout:
-        """The parameters of the combined-slip model (the free-speed models' own: none for
-        the ellipse)."""
-        return Layout(self.combined.params)
+        """The parameters of the combined-slip model not in :attr:`params` (the free-speed
+        models' own: none for the ellipse)."""
+        return Layout(tuple(e for e in dict.fromkeys(self.combined.params)
+                            if e not in self.params.entries))
 
     def grip(self, Fz, q: dict):
         """D(F_z) [N] given the parameter dict ``q`` (name -> symbol or float)."""

@@ -88,8 +88,8 @@ FILE_ENTRIES = _entries(LATERAL) + (
     Entry("tir_pressure", "Pa", "inflation pressure", source="tyre.pressure", derive=pressure),
     Entry("tir_side", "-", "+1: the file is a left tyre, -1: a right one", source="tyre.tir",
           derive=side))
-"""The lateral coefficients, the pressure and the side (the grip curve declares them; the
-law and the combined model, which come only with it, read them)."""
+"""The lateral coefficients, the pressure and the side: the grip curve, the law and the
+combined model each declare them (``TyreModel`` keeps one of each)."""
 
 
 def file_values(q: dict) -> dict:
@@ -197,7 +197,7 @@ class TirLateralLaw(ForceLaw):
 
     @property
     def params(self) -> tuple[Entry, ...]:
-        return ()
+        return FILE_ENTRIES
 
     def force(self, alpha, Fz, D, q: dict, gamma=0.0):
         return lateral_force(alpha, Fz, q, gamma)
@@ -233,7 +233,7 @@ class TirCombinedModel(CombinedModel):
 
     @property
     def params(self) -> tuple[Entry, ...]:
-        return _entries(LONGITUDINAL) + (
+        return FILE_ENTRIES + _entries(LONGITUDINAL) + (
             Entry("kappa_peak", "-", "peak slip ratio at the nominal load (tyre.tir)",
                   source="tyre.tir", derive=kappa_peak),)
 
@@ -258,17 +258,17 @@ class TirCombinedModel(CombinedModel):
 
 
 def check_parts(problem) -> None:
-    """With ``tyre.tir`` the grip curve, the law and the combined-slip model are the file's;
-    without it none of them may be, and ``tyre.scaling`` and ``tyre.pressure`` are unread."""
+    """With ``tyre.tir`` the grip curve and the law are the file's, and the combined-slip
+    model is the file's by default (or one that takes any law: the friction ellipse); without
+    it none of them may be, and ``tyre.scaling`` and ``tyre.pressure`` are unread."""
     tyre = problem.tyre
     parts = {part: getattr(tyre, part).type for part in ("grip", "law", "combined")}
     if tyre.tir is not None:
-        for part, kind in parts.items():
-            if kind != TIR_TYPE:
-                raise ProblemError(f"tyre.{part}", kind, f"is the file's with tyre.tir (its MF "
-                                   f"6.1 is the grip curve, the law and the combined-slip "
-                                   f"model): leave tyre.{part} out (or null), or leave out "
-                                   f"tyre.tir")
+        for part in ("grip", "law"):
+            if parts[part] != TIR_TYPE:
+                raise ProblemError(f"tyre.{part}", parts[part], f"is the file's with tyre.tir "
+                                   f"(its MF 6.1 is the grip curve and the law): leave "
+                                   f"tyre.{part} out (or null), or leave out tyre.tir")
         return
     for part, kind in parts.items():
         if kind == TIR_TYPE:
