@@ -182,3 +182,45 @@ def test_suspension_sensitivities_match_finite_differences(problem):
             kkt = s.entries[key].derivatives[out]
             scale = 1e-6 * s.values[out] / s.entries[key].value
             assert abs(kkt - fd[i]) <= 1e-4 * max(abs(fd[i]), scale), (key, out, kkt, fd[i])
+
+
+CAMBER = {"vehicle.suspension.static_camber_front": -0.026,
+          "vehicle.suspension.static_camber_rear": -0.017,
+          "vehicle.suspension.roll_camber_front": 0.6, "vehicle.suspension.roll_camber_rear": 0.7}
+"""An FS-typical camber set-up: -1.5 / -1.0 deg static, the wheels following 60 / 70 % of the
+body's roll."""
+
+
+def test_camber_without_camber_stiffness_changes_nothing(problem):
+    """With the tyre's camber stiffness 0 (the default), the camber keys do not change the
+    steady turn at all (exactly)."""
+    plain = steady_state.numerical(problem, _model(problem))
+    cambered = steady_state.numerical(uo.override(problem, CAMBER), _model(problem))
+    assert cambered.ay == plain.ay and cambered.Fz == plain.Fz
+
+
+def test_each_wheel_gets_its_camber_thrust(problem):
+    """The model's lateral forces are the tyre law's at each wheel's own camber, gamma_0 on a
+    left wheel, -gamma_0 on a right one, less k_g phi for the roll (sampled outputs against
+    the law evaluated by hand at the steady turn)."""
+    case = uo.override(problem, {**CAMBER, "tyre.law.camber_stiffness": 1.0})
+    model = _model(case)
+    ss = steady_state.numerical(case, model)
+    p = model.param_values(case)
+    q = model.p.unpack(p)
+    x = model.x.pack({n: ss.values.get(n, 0.0) for n in model.x.names})
+    y = model.y.unpack(model.f(x=x, u=np.zeros(model.u.size), z=model.z.pack(ss.values),
+                               p=p)["y"])
+    phi = ss.values["phi"]
+    expected = {"fl": -0.026 - 0.6 * phi, "fr": 0.026 - 0.6 * phi,
+                "rl": -0.017 - 0.7 * phi, "rr": 0.017 - 0.7 * phi}
+    tyre = model.tyre
+    for w, gamma in expected.items():
+        assert y[f"gamma_{w}"] == pytest.approx(gamma, rel=1e-12)
+        alpha = y["alpha_f"] if w[0] == "f" else y["alpha_r"]
+        Fy = float(tyre.force(alpha, y[f"Fz_{w}"], q, gamma))
+        assert y[f"Fy_{w}"] == pytest.approx(Fy, rel=1e-12)
+    # the camber thrust is the difference to the force at zero camber, c_gamma F_z gamma to
+    # first order at the small slips of a front tyre
+    assert float(tyre.force(y["alpha_f"], y["Fz_fr"], q, expected["fr"])) > float(
+        tyre.force(y["alpha_f"], y["Fz_fr"], q, 0.0))

@@ -2,7 +2,8 @@
 (``four_wheel_roll``; the other models do not read it). Per axle: the unsprung mass, the roll
 centre's height, the wheel rate of the springs and the wheel damping of the dampers (both at
 the wheel, per side, so that the roll stiffness and damping follow from the track), and the
-anti-roll bar's roll stiffness; for the sprung mass its roll inertia. SI units.
+anti-roll bar's roll stiffness, the static camber and how the camber follows the roll; for the
+sprung mass its roll inertia. SI units.
 """
 from __future__ import annotations
 
@@ -17,6 +18,8 @@ Height = Annotated[float, Field(ge=-0.5, le=2)]
 WheelRate = Annotated[float, Field(gt=0, le=1e9)]
 WheelDamping = Annotated[float, Field(ge=0, le=1e8)]
 BarStiffness = Annotated[float, Field(ge=0, le=1e9)]
+Camber = Annotated[float, Field(ge=-0.2, le=0.2)]
+RollCamber = Annotated[float, Field(ge=-1, le=2)]
 
 
 class Suspension(_Frozen):
@@ -48,3 +51,14 @@ class Suspension(_Frozen):
     damping_rear: WheelDamping = Field(description="c_wr, rear wheel damping [N s/m]")
     roll_inertia: Annotated[float, Field(gt=0, le=5000)] = Field(
         description="I_xs, roll moment of inertia of the sprung mass about its own CG [kg m^2]")
+    static_camber_front: Camber = Field(
+        default=0.0, description="gamma_0f, static camber of the front wheels [rad]: < 0 the "
+        "top of the wheel leans inwards (towards the car's centre line)")
+    static_camber_rear: Camber = Field(default=0.0,
+                                       description="gamma_0r, rear static camber [rad]")
+    roll_camber_front: RollCamber = Field(
+        default=1.0, description="k_gf, camber change of a front wheel relative to the road "
+        "per radian of body roll [rad/rad]: 1, the wheel leans with the body (no camber gain); "
+        "0, the suspension's camber gain keeps it at its static camber")
+    roll_camber_rear: RollCamber = Field(default=1.0,
+                                         description="k_gr, rear roll camber [rad/rad]")

@@ -3,7 +3,9 @@
 The lateral load transfer is the quasi-static model's, but timed: the part through the roll
 centres and the unsprung masses acts at once, the elastic part through the roll angle phi and
 rate (springs, anti-roll bars, dampers: ``suspension.roll_load_transfer``), and phi follows a_y
-through the roll equation (``suspension.roll_acceleration``). In a steady turn it is the
+through the roll equation (``suspension.roll_acceleration``). Each wheel's camber follows
+its static camber and the roll (``suspension.cambers``) and gives the tyre's camber thrust
+(``tyre.law.camber_stiffness``; the file's camber terms with a ``.tir``). In a steady turn it is the
 quasi-static four-wheel model with the front share and CG height of ``suspension.roll_steady``.
 docs/model.md §15 states the equations. The suspension comes from ``vehicle.suspension``.
 """
@@ -12,10 +14,10 @@ from __future__ import annotations
 import casadi as ca
 
 from .base import SLIP, WHEEL_LOAD, VehicleModel, constant_speed
-from .blocks import static_loads
+from .blocks import WHEELS, static_loads
 from .layout import Entry, Layout
-from .suspension import (PARAMS, roll_acceleration, roll_damping, roll_load_transfer,
-                         roll_stiffness)
+from .suspension import (PARAMS, cambers, roll_acceleration, roll_damping,
+                         roll_load_transfer, roll_stiffness)
 from .tyres import TyreModel
 
 STATES = Layout.of(
@@ -33,11 +35,11 @@ def loads(ay, x, q):
 
 
 def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
-    """Loads through the suspension; each tyre's force at its own load [N]."""
+    """Loads through the suspension; each tyre's force at its own load and camber [N]."""
     Fz = loads(ay, x, q)
-    Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),
-                    tyre.force(alpha_r, Fz[2], q), tyre.force(alpha_r, Fz[3], q))
-    return Fz, Fy
+    gamma = cambers(x["phi"], q)
+    alpha = (alpha_f, alpha_f, alpha_r, alpha_r)
+    return Fz, ca.vertcat(*[tyre.force(alpha[i], Fz[i], q, gamma[i]) for i in range(4)])
 
 
 def rates(x, ay, q) -> dict:
@@ -49,16 +51,20 @@ OUTPUTS = Layout.of(
     Entry("dFz_rear", "N", "lateral load transfer per rear tyre, outer gains"),
     Entry("dFz_elastic_front", "N", "its elastic part, through the roll (K_f phi + C_f phi')/t_f"),
     Entry("dFz_elastic_rear", "N", "its elastic part at the rear (K_r phi + C_r phi')/t_r"),
+    *(Entry(f"gamma_{w}", "rad", f"camber to the road, {w} wheel (> 0: top to the left)")
+      for w in WHEELS),
 )
 """What the suspension does with the load, per axle (the rest of each transfer, its geometric
-part through the roll centre and the unsprung mass, acts at once)."""
+part through the roll centre and the unsprung mass, acts at once), and the cambers."""
 
 
 def transfer(x, ay, q) -> dict:
-    """The OUTPUTS: each axle's transfer per tyre and its elastic part [N]."""
+    """The OUTPUTS: each axle's transfer per tyre and its elastic part [N], each wheel's
+    camber [rad]."""
     front, rear = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
     (K_f, K_r), (C_f, C_r) = roll_stiffness(q), roll_damping(q)
-    return {"dFz_front": front, "dFz_rear": rear,
+    gamma = dict(zip((f"gamma_{w}" for w in WHEELS), cambers(x["phi"], q)))
+    return {**gamma, "dFz_front": front, "dFz_rear": rear,
             "dFz_elastic_front": (K_f * x["phi"] + C_f * x["phi_rate"]) / q["tf"],
             "dFz_elastic_rear": (K_r * x["phi"] + C_r * x["phi_rate"]) / q["tr"]}
 

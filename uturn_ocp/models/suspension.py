@@ -28,6 +28,10 @@ PARAMS = Layout.of(
     _key("damping_front", "c_wf", "N s/m", "front wheel damping"),
     _key("damping_rear", "c_wr", "N s/m", "rear wheel damping"),
     _key("roll_inertia", "Ixs", "kg m^2", "roll inertia of the sprung mass"),
+    _key("static_camber_front", "gamma_0f", "rad", "front static camber (< 0: top inwards)"),
+    _key("static_camber_rear", "gamma_0r", "rad", "rear static camber"),
+    _key("roll_camber_front", "k_gf", "rad/rad", "front camber change per body roll"),
+    _key("roll_camber_rear", "k_gr", "rad/rad", "rear camber change per body roll"),
 )
 """The suspension's parameters, each from its ``vehicle.suspension`` key."""
 CHASSIS_KEYS = {"m": "vehicle.mass", "wf": "vehicle.weight_front", "L": "vehicle.wheelbase",
@@ -107,6 +111,17 @@ def roll_load_transfer(phi, phi_rate, ay, q):
     rear = (m_s * a_s / q["L"] * ay * q["h_rcr"] + q["m_ur"] * ay * q["h_u"]
             + K_r * phi + C_r * phi_rate)
     return front / q["tf"], rear / q["tr"]
+
+
+def cambers(phi, q):
+    """(gamma_fl, gamma_fr, gamma_rl, gamma_rr): each wheel's camber relative to the road
+    [rad], > 0 the top of the wheel leaning to the left (+y), so that its camber thrust pushes
+    left (``ForceLaw.force``). A static camber gamma_0 (< 0: top inwards) is gamma_0 on a left
+    wheel and -gamma_0 on a right one; a body roll phi (> 0: towards the right) leans both
+    wheels of an axle to the right by k_g phi (k_g = 1: with the body; 0: camber gain holds
+    them)."""
+    return (q["gamma_0f"] - q["k_gf"] * phi, -q["gamma_0f"] - q["k_gf"] * phi,
+            q["gamma_0r"] - q["k_gr"] * phi, -q["gamma_0r"] - q["k_gr"] * phi)
 
 
 def roll_steady(q):
