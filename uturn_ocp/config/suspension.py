@@ -2,7 +2,9 @@
 (``four_wheel_roll``; the other models do not read it). Per axle: the unsprung mass, the roll
 centre's height, the wheel rate of the springs and the wheel damping of the dampers (both at
 the wheel, per side, so that the roll stiffness and damping follow from the track), and the
-anti-roll bar's roll stiffness; for the sprung mass its roll inertia. SI units.
+anti-roll bar's roll stiffness; for the sprung mass its roll and pitch inertias; the
+anti-dive and anti-squat fractions of the links (the free-speed model with roll and pitch,
+``four_wheel_roll_free``, reads the pitch's keys). SI units.
 """
 from __future__ import annotations
 
@@ -17,11 +19,14 @@ Height = Annotated[float, Field(ge=-0.5, le=2)]
 WheelRate = Annotated[float, Field(gt=0, le=1e9)]
 WheelDamping = Annotated[float, Field(ge=0, le=1e8)]
 BarStiffness = Annotated[float, Field(ge=0, le=1e9)]
+AntiFraction = Annotated[float, Field(ge=0, le=1)]
 
 
 class Suspension(_Frozen):
     """Roll of the sprung mass about the axis through the two roll centres (docs/model.md
-    §15), against the springs, the anti-roll bars and the dampers."""
+    §15), against the springs, the anti-roll bars and the dampers; at free speed also its
+    pitch about the springs' elastic centre, against the springs and dampers, with the
+    anti-dive and anti-squat links carrying a share of the pitch moment at once."""
 
     unsprung_mass_front: Mass = Field(
         description="m_uf, unsprung mass of the front axle, both corners (wheels, uprights, "
@@ -48,3 +53,12 @@ class Suspension(_Frozen):
     damping_rear: WheelDamping = Field(description="c_wr, rear wheel damping [N s/m]")
     roll_inertia: Annotated[float, Field(gt=0, le=5000)] = Field(
         description="I_xs, roll moment of inertia of the sprung mass about its own CG [kg m^2]")
+    pitch_inertia: Annotated[float, Field(gt=0, le=5000)] = Field(
+        description="I_ys, pitch moment of inertia of the sprung mass about its own CG "
+        "[kg m^2]; required (it sets the pitch frequency), as roll_inertia")
+    anti_dive: AntiFraction = Field(
+        default=0.0, description="A_d, share of the sprung mass' pitch moment under braking "
+        "that the front and rear links carry at once, not through the springs [-] (0: none, "
+        "1: no dive)")
+    anti_squat: AntiFraction = Field(
+        default=0.0, description="A_s, the same under drive [-] (0: none, 1: no squat)")

@@ -13,9 +13,12 @@ model) the lateral transfer; a_x, a_y are algebraic. docs/model.md §14 states e
 The time derivatives of the planar rigid body (V, beta, r) and of the curvilinear position
 (s, n, xi) are divided by ds/dt, so every state derivative is d/ds; time t is a state.
 :func:`free_speed` assembles the model from a load function; ``bicycle_free`` and
-``four_wheel_free`` differ only in it.
+``four_wheel_free`` differ only in it, ``four_wheel_roll_free`` brings states of its own (the
+suspension's roll and pitch), their rates, its parameters and its loads.
 """
 from __future__ import annotations
+
+from typing import Callable
 
 import casadi as ca
 import numpy as np
@@ -166,24 +169,37 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
 
 
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
-               path_limits: tuple[PathLimit, ...] = LIMITS) -> VehicleModel:
+               path_limits: tuple[PathLimit, ...] = LIMITS, states: Layout = Layout(),
+               rates: Callable | None = None, params: Layout = Layout(),
+               loads: Callable | None = None, traits: dict | None = None) -> VehicleModel:
     """The free-speed model with (``lateral``: four-wheel) or without the lateral load
     transfer. Every other term is shared, so the two isolate the paper's effect. With a
     combined-slip model that has slip ratios (``tyre.combined.slip_ratios``: the combined-slip
-    magic formula) they are algebraics and the friction ellipse is not a path limit."""
+    magic formula) they are algebraics and the friction ellipse is not a path limit.
+
+    A model with states of its own (load transfer timed by the suspension, say) declares
+    them in ``states`` (after the chassis', each with its nominal scale and start value),
+    their time derivatives in ``rates(x, ax, ay, q) -> {state: d/dt}`` (made d/ds here as
+    every other state's), its parameters in ``params`` (after the chassis', before the
+    tyre's), its wheel loads in ``loads(ax, ay, V, beta, x, q) -> Fz`` (4,) [N] (default:
+    ``blocks.free_speed_loads``) and what the core may ask of it in ``traits`` (added to
+    ``speed`` and ``lateral``).
+    """
     combined = tyre.combined.slip_ratios
-    params = PARAMS + tyre.params + tyre.combined_params
+    params = PARAMS + params + tyre.params + tyre.combined_params
     algebraics = ALGEBRAICS + SLIP_RATIOS if combined else ALGEBRAICS
     if combined:
         path_limits = tuple(lim for lim in path_limits if lim is not ELLIPSE)
-    x, xs = STATES.symbols("x")
+    layout = STATES + states
+    x, xs = layout.symbols("x")
     u, us = CONTROLS.symbols("u")
     z, zs = algebraics.symbols("z")
     p, q = params.symbols("p")
     V, beta, r, delta, n, xi = (xs[k] for k in ("V", "beta", "r", "delta", "n", "xi"))
     ax, ay = zs["ax"], zs["ay"]
     m = q["m"]
-    Fz = free_speed_loads(ax, ay, V, beta, q, lateral)
+    Fz = (loads(ax, ay, V, beta, xs, q) if loads is not None
+          else free_speed_loads(ax, ay, V, beta, q, lateral))
     alpha_f, alpha_r = slip_angles(xs, {**q, "V": V})
     Fx = wheel_shares(q["drive_front"]) * xs["F_drive"] \
         - wheel_shares(q["brake_front"]) * xs["F_brake"]
@@ -200,8 +216,10 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     per_time = {"n": V * ca.sin(course), "xi": r - kappa * ds_dt, "V": a_t,
                 "beta": a_n / V - r, "r": Mz / q["Iz"], "delta": us["delta_rate"],
                 "F_drive": us["F_drive_rate"], "F_brake": us["F_brake_rate"]}
+    if states:
+        per_time.update(rates(xs, ax, ay, q))
     per_s, _ = spatial(per_time, V, course, n, kappa)
-    xdot = STATES.stack(per_s)
+    xdot = layout.stack(per_s)
     lam = q["mu_ratio"]
     ref = lam * m * G / 4
     # the slip-ratio residuals in units of (lambda m g / 4), times kappa_peak: the
@@ -225,6 +243,7 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     f = ca.Function(name, [x, u, z, p], [xdot, alg, h, h_scale, y],
                     ["x", "u", "z", "p"], ["xdot", "alg", "h", "h_scale", "y"])
     assert not f.has_free()
-    return VehicleModel(name, tyre, STATES, CONTROLS, algebraics, params, OUTPUTS,
-                        tuple(path_limits), f, traits={"speed": "free", "lateral": lateral})
+    return VehicleModel(name, tyre, layout, CONTROLS, algebraics, params, OUTPUTS,
+                        tuple(path_limits), f,
+                        traits={"speed": "free", "lateral": lateral, **(traits or {})})
 

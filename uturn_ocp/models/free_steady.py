@@ -7,7 +7,10 @@ The equilibrium is written here from the forces, not through the model's state d
 along the path F_X cos beta + F_Y sin beta = 0 (body forces, resistance included), normal to
 it -F_X sin beta + F_Y cos beta = m V^2 / R, yaw moment 0, r = V / R, a_x = F_X / m and
 a_y = F_Y / m closing the load loop. It shares only the loads (``blocks``) and the tyre
-forces (``free_speed.tyre_forces``) with the free-speed models.
+forces (``free_speed.tyre_forces``) with the free-speed models. A model whose loads have
+states of their own declares its steady loads in closed form (``traits["steady_loads"]``,
+``(ax, ay, V, beta, q) -> Fz``: the suspension's, ``suspension.steady_loads``), so the circle
+stays written from the forces.
 """
 from __future__ import annotations
 
@@ -54,8 +57,9 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
     """Tyre forces, loads, slip angles, slip-ratio residuals and body force sums of the circle
     ``v``."""
     V, beta, delta = v["V"], v["beta"], v["delta"]
-    lateral = model.traits.get("lateral", False)
-    Fz = free_speed_loads(v["ax"], v["ay"], V, beta, q, lateral)
+    steady_loads = model.traits.get("steady_loads")
+    Fz = (steady_loads(v["ax"], v["ay"], V, beta, q) if steady_loads is not None
+          else free_speed_loads(v["ax"], v["ay"], V, beta, q, model.traits.get("lateral", False)))
     alpha_f, alpha_r = slip_angles({"beta": beta, "r": V / R, "delta": delta}, {**q, "V": V})
     tyre = model.tyre
     Fx = wheel_shares(q["drive_front"]) * v["F_drive"]

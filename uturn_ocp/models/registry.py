@@ -11,7 +11,8 @@ from typing import Callable
 
 from ..config.errors import ArgumentError
 from ..config.schema import value_at
-from . import bicycle, bicycle_free, four_wheel, four_wheel_free, four_wheel_roll, point_mass
+from . import (bicycle, bicycle_free, four_wheel, four_wheel_free, four_wheel_roll,
+               four_wheel_roll_free, point_mass)
 from .base import VehicleModel
 from .tyres import TyreModel
 
@@ -41,7 +42,7 @@ PAIR = ("bicycle", "four_wheel")
 R_eff over the first's."""
 FREE_PAIR = ("bicycle_free", "four_wheel_free")
 """The same comparison at free speed: what ``--model both`` solves for a free-speed manoeuvre."""
-BUNDLED = PAIR + FREE_PAIR + ("four_wheel_roll", "point_mass_free")
+BUNDLED = PAIR + FREE_PAIR + ("four_wheel_roll", "four_wheel_roll_free", "point_mass_free")
 
 
 def register(name: str, build: Callable[[TyreModel], VehicleModel], label: str, colour: str,
@@ -126,6 +127,9 @@ register("bicycle_free", bicycle_free.build, "bicycle", "tab:blue",
          speed="free")
 register("four_wheel_free", four_wheel_free.build, "four-wheel", "tab:orange",
          "free speed, four tyres: longitudinal and lateral transfer, downforce", speed="free")
+register("four_wheel_roll_free", four_wheel_roll_free.build, "four-wheel, roll", "tab:green",
+         "free speed, four tyres with the load transfer timed by the suspension's roll and pitch",
+         speed="free", requires=("vehicle.suspension",))
 register("point_mass_free", point_mass.build, "point mass", "tab:gray",
          "free speed: a point mass with the car's peak grip (a lower bound on the time)",
          speed="free")

@@ -1,13 +1,19 @@
 """The suspension: the sprung mass rolling on springs, anti-roll bars and dampers about the
 axis through the roll centres, and the lateral load transfer that follows, part at once
 (through the roll centres and the unsprung masses) and part through the roll (docs/model.md
-§15). Pure functions of a parameter mapping ``q`` (``PARAMS`` and the chassis' ``m``, ``wf``,
-``L``, ``h``, ``tf``, ``tr``; SI units), on floats and CasADi symbols alike, as ``blocks``.
+§15); at free speed also pitching on the springs and dampers about their elastic centre, and
+the longitudinal load transfer that follows, part at once (the unsprung masses, the anti-dive
+and anti-squat links, the aerodynamic moment) and part through the pitch. Pure functions of a
+parameter mapping ``q`` (``PARAMS``, ``PITCH_PARAMS`` and the chassis' ``m``, ``wf``, ``L``,
+``h``, ``tf``, ``tr``; SI units), on floats and CasADi symbols alike, as ``blocks``.
 """
 from __future__ import annotations
 
+import casadi as ca
+
 from ..config.errors import ProblemError
-from .blocks import G, cg_distances
+from .blocks import (G, cg_distances, downforce, drag, free_speed_loads, lateral_load_transfer,
+                     static_loads)
 from .layout import Entry, Layout
 
 
@@ -30,6 +36,12 @@ PARAMS = Layout.of(
     _key("roll_inertia", "Ixs", "kg m^2", "roll inertia of the sprung mass"),
 )
 """The suspension's parameters, each from its ``vehicle.suspension`` key."""
+PITCH_PARAMS = Layout.of(
+    _key("pitch_inertia", "Iys", "kg m^2", "pitch inertia of the sprung mass about its CG"),
+    _key("anti_dive", "A_d", "-", "share of the braking pitch moment the links carry"),
+    _key("anti_squat", "A_s", "-", "share of the driving pitch moment the links carry"),
+)
+"""The pitch's parameters (the free-speed model with roll and pitch reads them)."""
 CHASSIS_KEYS = {"m": "vehicle.mass", "wf": "vehicle.weight_front", "L": "vehicle.wheelbase",
                 "h": "vehicle.cg_height", "tf": "vehicle.track_front",
                 "tr": "vehicle.track_rear"}
@@ -38,7 +50,8 @@ CHASSIS_KEYS = {"m": "vehicle.mass", "wf": "vehicle.weight_front", "L": "vehicle
 
 def values(problem) -> dict:
     """``q`` of ``problem``'s suspension and chassis (numeric), for the closed forms."""
-    q = PARAMS.unpack(PARAMS.values(problem))
+    layout = PARAMS + PITCH_PARAMS
+    q = layout.unpack(layout.values(problem))
     for name, key in CHASSIS_KEYS.items():
         node = problem
         for part in key.split("."):
@@ -122,6 +135,120 @@ def roll_steady(q):
     front = m_s * (q["L"] - a_s) / q["L"] * q["h_rcf"] + q["m_uf"] * q["h_u"] + K_f * gradient
     rear = m_s * a_s / q["L"] * q["h_rcr"] + q["m_ur"] * q["h_u"] + K_r * gradient
     return gradient, front / (front + rear), (front + rear) / q["m"]
+
+
+def pitch_centre(q):
+    """(a_e, b_e): the elastic centre of the springs, its distance behind the front axle and
+    ahead of the rear axle [m], where k_wf a_e = k_wr b_e: the springs' forces of a pitch about
+    it are a pure couple (no heave)."""
+    a_e = q["L"] * q["k_wr"] / (q["k_wf"] + q["k_wr"])
+    return a_e, q["L"] - a_e
+
+
+def pitch_stiffness(q):
+    """K_theta = 2 (k_wf a_e^2 + k_wr b_e^2) [N m/rad], about the elastic centre (the bars do
+    not act in pitch: both sides move together)."""
+    a_e, b_e = pitch_centre(q)
+    return 2 * (q["k_wf"] * a_e ** 2 + q["k_wr"] * b_e ** 2)
+
+
+def pitch_damping(q):
+    """C_theta = 2 (c_wf a_e^2 + c_wr b_e^2) [N m s/rad], the dampers' moment about the elastic
+    centre. Where c_wf a_e != c_wr b_e the dampers also push the body up or down; with no
+    heave degree of freedom that force is neglected (its moment is kept, as a couple)."""
+    a_e, b_e = pitch_centre(q)
+    return 2 * (q["c_wf"] * a_e ** 2 + q["c_wr"] * b_e ** 2)
+
+
+def pitch_inertia(q):
+    """I_theta = I_ys + m_s (h_s^2 + (a_s - a_e)^2) [kg m^2]: the sprung mass about the pitch
+    axis, the lateral line through the elastic centre at the ground, where the tyres' forces
+    act (the roll's I_xs + m_s h'^2 with the roll axis at the ground: h' = h_s)."""
+    m_s, a_s, h_s, _ = sprung_mass(q)
+    a_e, _ = pitch_centre(q)
+    return q["Iys"] + m_s * (h_s ** 2 + (a_s - a_e) ** 2)
+
+
+ANTI_BLEND = 0.01
+"""eps of the anti fractions' blend, in units of m g [-]: (A_d F_b + A_s F_d) / (F_b + F_d
++ eps). Smooth where neither force acts (it is 0 there, both forces being >= 0); a larger eps
+blurs the blend where the forces are small, a smaller one steepens it (dA/dF ~ A / eps at
+zero force). At eps = 0.01 m g (39 N for a 400 kg car, below the rolling resistance) the
+fraction is within 1 % of A_d or A_s from 100 eps on, and an error of A in the blend moves at
+most A m_s h_s (eps / m) / L of load (2 N on the NVF car)."""
+
+
+def anti_fraction(F_drive, F_brake, q):
+    """A [-]: the share of the sprung mass' pitch moment the links carry at once, the
+    anti-dive fraction A_d while braking, the anti-squat fraction A_s while driving, blended
+    by the two forces [N] (``ANTI_BLEND``)."""
+    eps = ANTI_BLEND * q["m"] * G
+    return (q["A_d"] * F_brake + q["A_s"] * F_drive) / (F_brake + F_drive + eps)
+
+
+def pitch_acceleration(theta, theta_rate, ax, anti, q):
+    """d^2 theta / dt^2 [rad/s^2] of the sprung mass pitching about its pitch axis (small
+    pitch; theta > 0 nose down, ISO; ``anti`` the fraction A of :func:`anti_fraction`):
+    I_theta theta'' = -(1 - A) m_s a_x h_s - K_theta theta - C_theta theta'. The forward shift
+    of the sprung CG (h_s theta) and its gravity moment m_s g h_s theta are left out, unlike
+    in the roll: so the pitch's steady transfer is exactly the quasi-static (m a_x h +
+    F_D,x h_cp) / L that every free-speed model shares (the term is m_s g h_s / K_theta,
+    1.5 % of the springs' moment on the NVF car), where the roll's twin takes h_eq instead.
+    The aerodynamic pitch moment acts at once, as the downforce: it does not pitch the body."""
+    m_s, _, h_s, _ = sprung_mass(q)
+    moment = (-(1 - anti) * m_s * ax * h_s - pitch_stiffness(q) * theta
+              - pitch_damping(q) * theta_rate)
+    return moment / pitch_inertia(q)
+
+
+def pitch_load_transfer(theta, theta_rate, ax, anti, drag_x, q):
+    """dF_z [N]: the load each rear tyre gains (each front tyre loses) at body-longitudinal
+    acceleration a_x, the drag's body-longitudinal component ``drag_x`` [N] at h_cp:
+    [m_u a_x h_u + A m_s a_x h_s - K_theta theta - C_theta theta' + F_D,x h_cp] / (2 L), the
+    unsprung masses', the links' (``anti``) and the aerodynamic moments at once, the springs'
+    and dampers' couple through the pitch (nose down unloads the rear). In a steady state
+    (-K_theta theta = (1 - A) m_s a_x h_s) it is ``blocks.longitudinal_load_transfer``,
+    m_s h_s + m_u h_u being m h."""
+    m_s, _, h_s, _ = sprung_mass(q)
+    moment = ((q["m_uf"] + q["m_ur"]) * ax * q["h_u"] + anti * m_s * ax * h_s
+              - pitch_stiffness(q) * theta - pitch_damping(q) * theta_rate
+              + drag_x * q["h_cp"])
+    return moment / (2 * q["L"])
+
+
+def pitch_steady(ax, anti, q):
+    """theta [rad] of a steady pitch at a_x with the anti fraction A: -(1 - A) m_s a_x h_s /
+    K_theta."""
+    m_s, _, h_s, _ = sprung_mass(q)
+    return -(1 - anti) * m_s * ax * h_s / pitch_stiffness(q)
+
+
+def timed_loads(ax, ay, V, beta, x, q):
+    """(F_zfl, F_zfr, F_zrl, F_zrr) [N] with the load transfer timed by the suspension: the
+    static loads, the downforce split by its balance, the longitudinal transfer through the
+    pitch (:func:`pitch_load_transfer`, the anti fraction from the states ``F_drive`` and
+    ``F_brake``), the lateral transfer through the roll (:func:`roll_load_transfer`); ``x``
+    the states by name (``phi``, ``phi_rate``, ``theta``, ``theta_rate``)."""
+    Nf, Nr = static_loads(q)
+    lift = downforce(V, q)
+    anti = anti_fraction(x["F_drive"], x["F_brake"], q)
+    dx = pitch_load_transfer(x["theta"], x["theta_rate"], ax, anti, drag(V, q) * ca.cos(beta),
+                             q)
+    front = Nf - dx + q["aero_front"] * lift / 2
+    rear = Nr + dx + (1 - q["aero_front"]) * lift / 2
+    dFf, dFr = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
+    return ca.vertcat(front - dFf, front + dFf, rear - dFr, rear + dFr)
+
+
+def steady_loads(ax, ay, V, beta, q):
+    """(F_zfl, F_zfr, F_zrl, F_zrr) [N] of the timed loads in a steady state (roll and pitch
+    settled): the quasi-static free-speed loads (``blocks.free_speed_loads``) with the lateral
+    transfer split and raised as the roll's steady state has it (lambda_f and h_eq of
+    :func:`roll_steady`), the longitudinal transfer the quasi-static one."""
+    _, lam, h_eq = roll_steady(q)
+    Fz = free_speed_loads(ax, ay, V, beta, q, False)
+    dFf, dFr = lateral_load_transfer(ay, {**q, "lambda_f": lam, "h": h_eq})
+    return ca.vertcat(Fz[0] - dFf, Fz[1] + dFf, Fz[2] - dFr, Fz[3] + dFr)
 
 
 MIN_SPRUNG_SHARE = 0.5

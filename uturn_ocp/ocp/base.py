@@ -106,9 +106,10 @@ q)`` (the first node) return :data:`Constraints`
     def complete_scales(self, scales: Mapping[str, float]) -> dict:
         """``{scale name: value}`` of every scale this OCP needs (``scale_names``): the
         manoeuvre's ``scales`` where it gives one (extra names ignored), else the variable's
-        declared ``nominal``; a ValueError names a variable with neither."""
+        (or global's) declared ``nominal``; a ValueError names a variable with neither."""
         declared = {f"scale_{e.name}": e.nominal for lay in (self.model.x, self.model.u,
-                                                              self.model.z) for e in lay}
+                                                              self.model.z, self.globals)
+                    for e in lay}
         out = {}
         for name in self.scale_names:
             value = scales.get(name, declared.get(name))

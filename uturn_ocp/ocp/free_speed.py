@@ -25,7 +25,7 @@ from ..models.free_steady import SteadyCircle, steady_circle
 from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry
 from ..models.steady_state import SteadyState
-from ..models.free_speed import drive_front_share
+from ..models.free_speed import STATES as CHASSIS_STATES, drive_front_share
 from ..models.tyres import TyreModel
 from .base import Horizon, Ocp, Start
 
@@ -436,6 +436,15 @@ def _steady_state(circle: SteadyCircle | None) -> SteadyState:
                        circle.limited_by)
 
 
+def own_states(model: VehicleModel) -> tuple[str, ...]:
+    """The model's states beyond the free-speed chassis' (``models.free_speed.STATES``: the
+    suspension's roll and pitch, say), which no manoeuvre knows by name: settled at an entry
+    line (:func:`initial_values`), periodic on the skidpad."""
+    return tuple(n for n in model.x.names if n not in CHASSIS_STATES.names)
+
+
 def initial_values(model: VehicleModel, names) -> dict:
-    """``{state: 0}`` for those of ``names`` the model has."""
-    return {k: 0.0 for k in names if k in model.x}
+    """``{state: 0}`` for those of ``names`` the model has, and for its own states
+    (:func:`own_states`): the car crosses an entry line settled, at their declared start
+    (0: no roll or pitch, at rest), as the U-turn's starts."""
+    return {k: 0.0 for k in tuple(names) + own_states(model) if k in model.x}

@@ -1,8 +1,9 @@
 """One lap of a circle at steady state: the FS skidpad (15.25 m inner diameter, 3 m wide).
 
 The road is the circle of centre radius ``road.inner_radius + road.width / 2``; the lap is
-periodic: n, xi, V, beta, r, delta and the drive and brake forces take the same values at the
-start and the end of the lap (global variables p_<state>). Objective: the lap time. The
+periodic: n, xi, V, beta, r, delta, the drive and brake forces and a model's own states (the
+suspension's) take the same values at the start and the end of the lap (global variables
+p_<state>). Objective: the lap time. The
 optimum is the steady circle on the inner edge of the footprint, radius R = R_c - n_max, so
 its time is 2 pi R / V_ss(R) of ``models.free_steady`` (the oracle, tests/test_free_speed.py).
 """
@@ -21,10 +22,10 @@ from ..models.blocks import G
 from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry
 from .base import Ocp, Start
-from .free_speed import FINAL_TIME, FreeGuess, FreeSpeed, _mu
+from .free_speed import FINAL_TIME, FreeGuess, FreeSpeed, _mu, own_states
 
 PERIODIC = ("n", "xi", "V", "beta", "r", "delta", "F_drive", "F_brake")
-"""States equal at the start and the end of the lap."""
+"""States equal at the start and the end of the lap (and the model's own: ``own_states``)."""
 
 
 @dataclass(frozen=True)
@@ -42,9 +43,10 @@ class Skidpad(FreeSpeed):
                             r.width)
 
     def ocp(self, model: VehicleModel) -> Ocp:
-        periodic = [k for k in PERIODIC if k in model.x]
+        periodic = [k for k in PERIODIC if k in model.x] + list(own_states(model))
         globals_ = FINAL_TIME + Layout.of(*(Entry(f"p_{k}", model.x.entry(k).unit,
-                                                  f"{k} at the start and end of the lap")
+                                                  f"{k} at the start and end of the lap",
+                                                  nominal=model.x.entry(k).nominal)
                                             for k in periodic))
 
         def scale(q, k):

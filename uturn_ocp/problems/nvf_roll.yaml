@@ -16,7 +16,7 @@ vehicle:
   cg_height: 0.30            # h [m] (assumed)
   track_front: 1.20          # t_f [m] (assumed)
   track_rear: 1.20           # t_r [m] (assumed)
-  load_transfer_front: null  # lambda_f [-]; null = w_f, the paper's split
+  load_transfer_front: null  # lambda_f [-]; null with a suspension = its steady split (0.466 here)
   max_steer: 0.45            # delta_max [rad] road-wheel (assumed)
   max_steer_rate: 2.0        # delta_rate_max [rad/s] road-wheel (assumed)
   suspension:                # FS-typical assumptions (10-inch wheels, pushrod springs)
@@ -32,6 +32,7 @@ vehicle:
     damping_front: 1760.0       # c_wf [N s/m]: roll damping 2.53 kN m s/rad, damping ratio 0.70 in roll
     damping_rear: 1760.0        # c_wr [N s/m]: ride damping ratios 0.68 front, 0.44 rear
     roll_inertia: 25.0          # I_xs [kg m^2]: sprung mass with driver about its CG; roll natural frequency 5.8 Hz
+    pitch_inertia: 65.0         # I_ys [kg m^2]: the 338 kg sprung mass with a 0.44 m radius of gyration (0.9 of its yaw inertia, 110 less the axles' 37); read at free speed only
 tyre:
   grip:
     type: linear_load_sensitivity
