@@ -22,6 +22,10 @@ extrapolated from N = 80/160/320), the cost of N = 160 against N = 40, the N = 3
 ``--verify`` of every bundled free-speed problem at its default, and the U-turn at N = 40
 and 160. Solve times there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded
 machine disturbs less than the wall clock.
+
+Last (``roll``; alone with ``--roll-only``) the roll-and-pitch model (``four_wheel_roll_free``)
+against ``four_wheel_free`` on nvf_roll_hairpin at the same fixed meshes (issue 22's target:
+<= 3x the solve time), and the default solves of the three models.
 """
 from __future__ import annotations
 
@@ -170,6 +174,42 @@ def targets(paths: dict) -> None:
               f"slower at N = 40, <= 1.5 s at N = 160)", flush=True)
 
 
+ROLL_PAIR = ("four_wheel_free", "four_wheel_roll_free")
+"""The quasi-static four-wheel model and its twin with the load transfer timed by the
+suspension's roll and pitch (issue 22), timed on nvf_roll_hairpin."""
+
+
+def roll(paths: dict, repeats: int) -> None:
+    """The issue-22 target on nvf_roll_hairpin: the roll-and-pitch model's cold solve against
+    four_wheel_free's at the same mesh (uniform-density fixed meshes of N = 40 and 80, no
+    placement: CPU seconds, medians of ``repeats``, interleaved; target <= 3x), and the
+    default solve as a user runs it (its mesh placed: wall seconds, the placed N)."""
+    problem = uo.load_problem(paths["nvf_roll_hairpin"])
+    fixed = uo.override(problem, {"transcription.place": False})
+    load = os.getloadavg()
+    print(f"
+== nvf_roll_hairpin (issue 22), load average {load[0]:.2f} {load[1]:.2f} "
+          f"{load[2]:.2f} on {os.cpu_count()} cores, OMP_NUM_THREADS="
+          f"{os.environ['OMP_NUM_THREADS']}")
+    for N in (40, 80):
+        runs = {m: [] for m in ROLL_PAIR}
+        for _ in range(repeats):
+            for model in ROLL_PAIR:
+                runs[model].append(_timed_solve(fixed, model, N))
+        cpu = {m: statistics.median(r[0] for r in runs[m]) for m in ROLL_PAIR}
+        base, timed = (runs[m][0] for m in ROLL_PAIR)
+        print(f"N = {N}: {ROLL_PAIR[0]} {cpu[ROLL_PAIR[0]]:.2f} s CPU, {base[1]} iterations, "
+              f"T {base[2]:.6f} s; {ROLL_PAIR[1]} {cpu[ROLL_PAIR[1]]:.2f} s CPU, {timed[1]} "
+              f"iterations, T {timed[2]:.6f} s: {cpu[ROLL_PAIR[1]] / cpu[ROLL_PAIR[0]]:.2f}x "
+              "(target <= 3x)", flush=True)
+    for model in ("bicycle_free",) + ROLL_PAIR:
+        start = time.perf_counter()
+        r = uo.solve_models(problem, [model])[model]
+        wall = time.perf_counter() - start
+        print(f"default (placed) {model}: T {r.final_time:.6f} s on N = {r.intervals}, "
+              f"{r.iterations} iterations in the last solve, {wall:.1f} s wall", flush=True)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
@@ -177,9 +217,14 @@ def main() -> None:
                         help="also the default hairpin from the compiled cache (needs gcc)")
     parser.add_argument("--targets-only", action="store_true",
                         help="only the issue-20 targets against the old engine")
+    parser.add_argument("--roll-only", action="store_true",
+                        help="only the roll-and-pitch model against four_wheel_free (issue 22)")
     args = parser.parse_args()
     if args.targets_only:
         targets({p.stem: p for p in bundled_problems()})
+        return
+    if args.roll_only:
+        roll({p.stem: p for p in bundled_problems()}, args.repeats)
         return
     paths = {p.stem: p for p in bundled_problems()}
     print(f"OMP_NUM_THREADS={os.environ['OMP_NUM_THREADS']}, repeats={args.repeats}")
@@ -225,6 +270,7 @@ def main() -> None:
               f"T = {row['final_time']:.4f} s ({row['status']})")
     print(f"\ntarget: cold solve of nvf_hairpin <= {TARGET:.1f} s per model")
     targets(paths)
+    roll(paths, args.repeats)
 
 
 if __name__ == "__main__":

@@ -437,14 +437,12 @@ def _steady_state(circle: SteadyCircle | None) -> SteadyState:
 
 
 def own_states(model: VehicleModel) -> tuple[str, ...]:
-    """The model's states beyond the free-speed chassis' (``models.free_speed.STATES``: the
-    suspension's roll and pitch, say), which no manoeuvre knows by name: settled at an entry
-    line (:func:`initial_values`), periodic on the skidpad."""
+    """The model's states beyond the chassis' (``models.free_speed.STATES``; the roll and
+    pitch, say): 0 at an entry line (:func:`initial_values`), periodic on the skidpad."""
     return tuple(n for n in model.x.names if n not in CHASSIS_STATES.names)
 
 
 def initial_values(model: VehicleModel, names) -> dict:
-    """``{state: 0}`` for those of ``names`` the model has, and for its own states
-    (:func:`own_states`): the car crosses an entry line settled, at their declared start
-    (0: no roll or pitch, at rest), as the U-turn's starts."""
+    """``{state: 0}`` for those of ``names`` the model has and its own (:func:`own_states`):
+    the car crosses an entry line settled (no roll or pitch), as the U-turn starts."""
     return {k: 0.0 for k in tuple(names) + own_states(model) if k in model.x}
