@@ -187,8 +187,7 @@ def roll(paths: dict, repeats: int) -> None:
     problem = uo.load_problem(paths["nvf_roll_hairpin"])
     fixed = uo.override(problem, {"transcription.place": False})
     load = os.getloadavg()
-    print(f"
-== nvf_roll_hairpin (issue 22), load average {load[0]:.2f} {load[1]:.2f} "
+    print(f"\n== nvf_roll_hairpin (issue 22), load average {load[0]:.2f} {load[1]:.2f} "
           f"{load[2]:.2f} on {os.cpu_count()} cores, OMP_NUM_THREADS="
           f"{os.environ['OMP_NUM_THREADS']}")
     for N in (40, 80):
