@@ -25,7 +25,7 @@ from ..models.free_steady import SteadyCircle, steady_circle
 from ..models.layout import Entry, Layout
 from ..models.road import RoadGeometry
 from ..models.steady_state import SteadyState
-from ..models.free_speed import drive_front_share
+from ..models.free_speed import STATES as CHASSIS_STATES, drive_front_share
 from ..models.tyres import TyreModel, longitudinal_ratio
 from .base import Horizon, Ocp, Start
 
@@ -436,6 +436,13 @@ def _steady_state(circle: SteadyCircle | None) -> SteadyState:
                        circle.limited_by)
 
 
+def own_states(model: VehicleModel) -> tuple[str, ...]:
+    """The model's states beyond the chassis' (``models.free_speed.STATES``; the roll and
+    pitch, say): 0 at an entry line (:func:`initial_values`), periodic on the skidpad."""
+    return tuple(n for n in model.x.names if n not in CHASSIS_STATES.names)
+
+
 def initial_values(model: VehicleModel, names) -> dict:
-    """``{state: 0}`` for those of ``names`` the model has."""
-    return {k: 0.0 for k in names if k in model.x}
+    """``{state: 0}`` for those of ``names`` the model has and its own (:func:`own_states`):
+    the car crosses an entry line settled (no roll or pitch), as the U-turn starts."""
+    return {k: 0.0 for k in tuple(names) + own_states(model) if k in model.x}
