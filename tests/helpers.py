@@ -100,3 +100,16 @@ def finite_difference(solution, key, step=1e-5):
         assert s.success, (key, s.status)
         out.append(np.array([s.final_time, s.metrics()["effective_radius"]]))
     return (out[0] - out[1]) / (2 * h)
+
+
+def assert_matches_finite_differences(solution, s, keys) -> None:
+    """The KKT derivatives of T and R_eff (``s``, of ``solution``) with respect to each of
+    ``keys`` equal the central differences of warm re-solves to 1e-4 relative (or 1e-6 of
+    the elasticity's scale where the derivative is near zero)."""
+    for key in keys:
+        fd = finite_difference(solution, key)
+        for i, out in enumerate(("final_time", "effective_radius")):
+            kkt = s.entries[key].derivatives[out]
+            scale = 1e-6 * s.values[out] / s.entries[key].value
+            assert abs(kkt - fd[i]) <= 1e-4 * max(abs(fd[i]), scale), (key, out, kkt, fd[i])
+

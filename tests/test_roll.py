@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from helpers import derivatives_of, finite_difference
+from helpers import assert_matches_finite_differences, derivatives_of
 from uturn_ocp.analysis.integrate import simulate
 from uturn_ocp.models import TyreModel, registry, steady_state
 from uturn_ocp.models.blocks import G
@@ -175,13 +175,9 @@ def test_suspension_sensitivities_match_finite_differences(problem):
     bar, a damper) against central differences of warm re-solves on the same branch."""
     case = uo.override(problem, {"solver.tol": 1e-12})
     solution, s = derivatives_of(case, ROLL)
-    for key in ("vehicle.suspension.roll_centre_rear", "vehicle.suspension.anti_roll_front",
-                "vehicle.suspension.damping_front"):
-        fd = finite_difference(solution, key)
-        for i, out in enumerate(("final_time", "effective_radius")):
-            kkt = s.entries[key].derivatives[out]
-            scale = 1e-6 * s.values[out] / s.entries[key].value
-            assert abs(kkt - fd[i]) <= 1e-4 * max(abs(fd[i]), scale), (key, out, kkt, fd[i])
+    assert_matches_finite_differences(solution, s, (
+        "vehicle.suspension.roll_centre_rear", "vehicle.suspension.anti_roll_front",
+        "vehicle.suspension.damping_front"))
 
 
 CAMBER = {"vehicle.suspension.static_camber_front": -0.026,

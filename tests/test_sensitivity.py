@@ -11,7 +11,8 @@ from uturn_ocp.analysis import kkt, sensitivity, sparse
 from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
 
-from helpers import bundled, derivatives_of, finite_difference, run_cli
+from helpers import (assert_matches_finite_differences, bundled, derivatives_of,
+                     finite_difference, run_cli)
 
 N = 20
 LOAD_TRANSFER_KEYS = ("vehicle.cg_height", "vehicle.track_front", "vehicle.track_rear",
@@ -76,13 +77,9 @@ def test_derivatives_match_finite_differences_of_full_solves(nvf, model):
     re-solves on the same branch (tol 1e-12: the differences need an exact optimum)."""
     problem = uo.override(nvf, {"solver.tol": 1e-12})
     solution, s = derivatives_of(problem, model)
-    for key in ("vehicle.mass", "tyre.grip.mu_nom", "manoeuvre.speed", "vehicle.weight_front",
-                "vehicle.cg_height"):
-        fd = finite_difference(solution, key)
-        for i, out in enumerate(("final_time", "effective_radius")):
-            kkt = s.entries[key].derivatives[out]
-            scale = 1e-6 * s.values[out] / s.entries[key].value
-            assert abs(kkt - fd[i]) <= 1e-4 * max(abs(fd[i]), scale), (key, out, kkt, fd[i])
+    assert_matches_finite_differences(solution, s, (
+        "vehicle.mass", "tyre.grip.mu_nom", "manoeuvre.speed", "vehicle.weight_front",
+        "vehicle.cg_height"))
 
 
 def test_the_envelope_check_holds_and_elasticities_are_consistent(nvf):

@@ -19,6 +19,7 @@ from typing import Any, Mapping
 import yaml
 
 from .errors import NO_VALUE, ProblemError
+from .files import kind as file_kind
 from .messages import parse, require_mapping
 from .schema import Problem
 
@@ -107,16 +108,6 @@ def parse_yaml(text: str, source: str) -> Any:
                            source) from None
 
 
-def _kind(mode: int) -> str:
-    """What a file that is not a regular file is, in words."""
-    for test, name in ((stat.S_ISDIR, "directory"), (stat.S_ISFIFO, "FIFO"),
-                       (stat.S_ISSOCK, "socket"), (stat.S_ISCHR, "character device"),
-                       (stat.S_ISBLK, "block device")):
-        if test(mode):
-            return name
-    return "special file"
-
-
 def read_yaml(path: str | Path) -> Any:
     """The raw document in a YAML file; an unreadable, oversized or malformed file is a
     ProblemError."""
@@ -127,7 +118,7 @@ def read_yaml(path: str | Path) -> Any:
         with os.fdopen(fd, "rb") as fh:
             kind = os.fstat(fh.fileno()).st_mode
             if not stat.S_ISREG(kind):
-                raise ProblemError("", NO_VALUE, f"is not a regular file (a {_kind(kind)}); "
+                raise ProblemError("", NO_VALUE, f"is not a regular file (a {file_kind(kind)}); "
                                    "only regular files are read", str(path))
             data = fh.read(MAX_FILE_BYTES + 1)
     except FileNotFoundError:

@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Mapping
 
 from .errors import NO_VALUE, ProblemError
+from .files import kind as file_kind
 
 MAX_TIR_BYTES = 1 << 20
 """Largest ``.tir`` read [bytes] (1 MiB; a full MF 6.2 file is about 30 kB)."""
@@ -148,15 +149,6 @@ class TirFile:
         return out
 
 
-def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISDIR, "directory"), (stat.S_ISFIFO, "FIFO"),
-                       (stat.S_ISSOCK, "socket"), (stat.S_ISCHR, "character device"),
-                       (stat.S_ISBLK, "block device")):
-        if test(mode):
-            return name
-    return "special file"
-
-
 def _read_bytes(path: Path) -> bytes:
     """At most MAX_TIR_BYTES + 1 bytes of a regular file (never blocks on a FIFO; as
     ``loader.read_yaml`` does)."""
@@ -165,7 +157,7 @@ def _read_bytes(path: Path) -> bytes:
         with os.fdopen(fd, "rb") as fh:
             mode = os.fstat(fh.fileno()).st_mode
             if not stat.S_ISREG(mode):
-                raise ProblemError("", NO_VALUE, f"is not a regular file (a {_kind(mode)}); "
+                raise ProblemError("", NO_VALUE, f"is not a regular file (a {file_kind(mode)}); "
                                    "only regular files are read", str(path))
             if os.fstat(fh.fileno()).st_size > MAX_TIR_BYTES:
                 raise ProblemError("", NO_VALUE, f"file is larger than {MAX_TIR_BYTES} bytes, "
