@@ -13,6 +13,7 @@ The quasi-static model follows each design's steady split (``suspension.front_sh
 gap between it and the roll model is the timing (and the roll's CG shift) alone.
 
 Run:  python scripts/sweep_suspension.py [--count 7] [--problem problems/nvf_roll.yaml]
+      (the hairpin: --problem problems/nvf_roll_hairpin.yaml; T only)
 """
 from __future__ import annotations
 
@@ -82,11 +83,13 @@ SWEEPS = (("front roll-stiffness share K_f/K [-]", share_designs),
 
 
 def table(problem, label: str, designs) -> str:
+    """The Markdown table of one sweep: T of each model and, for the U-turn, R_eff."""
     models = workflows.default_models(problem)
+    radius = problem.manoeuvre.type == "uturn"  # free speed: no R_eff
     metric = "final_time"
     lines = [f"| {label} | lambda_f | " + " | ".join(f"T {m} [s]" for m in models)
-             + " | " + " | ".join(f"R_eff {m} [m]" for m in models) + " |",
-             "|" + "---|" * (2 + 2 * len(models))]
+             + (" | " + " | ".join(f"R_eff {m} [m]" for m in models) if radius else "") + " |",
+             "|" + "---|" * (2 + (2 if radius else 1) * len(models))]
     for value, overrides in designs:
         case = uo.override(problem, overrides)
         results = uo.solve_models(case, starts=STARTS)
@@ -94,7 +97,7 @@ def table(problem, label: str, designs) -> str:
         cells = [f"{getattr(results[m], metric):.4f}" if results[m].success else "failed"
                  for m in models]
         cells += [f"{results[m].effective_radius:.4f}" if results[m].success else "failed"
-                  for m in models]
+                  for m in models] if radius else []
         lines.append(f"| {value:.3f} | {lam:.3f} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

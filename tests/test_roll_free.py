@@ -272,3 +272,28 @@ def test_every_free_speed_manoeuvre_verifies_on_its_default_mesh(name):
     assert r.success, r.status
     check = uo.verify(r, problem)
     assert check.passed, check.reason
+
+
+def test_each_wheel_gets_its_camber_thrust_at_free_speed(problem):
+    """The free-speed model with roll gives each tyre the law's force at its own camber
+    (static camber, less the roll camber times phi), as the constant-speed one does."""
+    case = uo.override(problem, {"tyre.law.camber_stiffness": 1.0,
+                                 "vehicle.suspension.static_camber_front": -0.026,
+                                 "vehicle.suspension.static_camber_rear": -0.017,
+                                 "vehicle.suspension.roll_camber_front": 0.6,
+                                 "vehicle.suspension.roll_camber_rear": 0.7})
+    model = _model(case)
+    p = model.param_values(case)
+    phi = 0.015
+    states = {"V": 12.0, "beta": 0.01, "r": 0.9, "delta": 0.12, "phi": phi}
+    out = _at(model, p, states, {"ay": 10.0})
+    y = model.y.unpack(out["y"])
+    q = model.p.unpack(p)
+    cambers = {"fl": -0.026 - 0.6 * phi, "fr": 0.026 - 0.6 * phi,
+               "rl": -0.017 - 0.7 * phi, "rr": 0.017 - 0.7 * phi}
+    for w, gamma in cambers.items():
+        alpha = y["alpha_f"] if w[0] == "f" else y["alpha_r"]
+        expected = float(model.tyre.force(alpha, y[f"Fz_{w}"], q, gamma))
+        assert y[f"Fy_{w}"] == pytest.approx(expected, rel=1e-12)
+        assert y[f"Fy_{w}"] != pytest.approx(float(model.tyre.force(alpha, y[f"Fz_{w}"], q)),
+                                              rel=1e-6)

@@ -10,14 +10,16 @@ couple about their elastic centre through the pitch: ``suspension.pitch_load_tra
 follows a_y (``suspension.roll_acceleration``), theta follows a_x
 (``suspension.pitch_acceleration``). In a steady state it is the quasi-static four-wheel model
 with the roll's steady split and CG height (``suspension.steady_loads``, which the steady
-circle takes). The suspension comes from ``vehicle.suspension``.
+circle takes; it leaves the camber out). Each wheel's camber follows its static camber and the
+roll as in ``four_wheel_roll`` (``suspension.cambers``). The suspension comes from
+``vehicle.suspension``.
 """
 from __future__ import annotations
 
 from .base import VehicleModel
 from .free_speed import free_speed
 from .layout import Entry, Layout
-from .suspension import (PARAMS, PITCH_PARAMS, anti_fraction, pitch_acceleration,
+from .suspension import (PARAMS, PITCH_PARAMS, anti_fraction, cambers, pitch_acceleration,
                          roll_acceleration, steady_loads, timed_loads)
 from .tyres import TyreModel
 
@@ -38,7 +40,12 @@ def rates(x, ax, ay, q) -> dict:
             "theta_rate": pitch_acceleration(x["theta"], x["theta_rate"], ax, anti, q)}
 
 
+def wheel_cambers(x, q):
+    """Each wheel's camber from its static camber and the roll (``suspension.cambers``)."""
+    return cambers(x["phi"], q)
+
+
 def build(tyre: TyreModel) -> VehicleModel:
     return free_speed("four_wheel_roll_free", tyre, lateral=True, states=STATES, rates=rates,
                       params=PARAMS + PITCH_PARAMS, loads=timed_loads,
-                      traits={"steady_loads": steady_loads})
+                      traits={"steady_loads": steady_loads}, cambers=wheel_cambers)

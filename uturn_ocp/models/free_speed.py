@@ -156,14 +156,15 @@ def spatial(xdot_time: dict, V, course, n, kappa) -> tuple[dict, object]:
     return out, dt_ds
 
 
-def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
+def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict, gamma=(0.0,) * 4):
     """Lateral forces (4,) of the tyres at slip angles ``alpha`` (4,), slip ratios ``kappa``
     and loads ``Fz``, and the residuals [N] of the longitudinal forces ``Fx`` the drive and
     brakes ask of them: the pure-slip forces F_y0(alpha) and the longitudinal grips
     D_x = lambda D(F_z) combined by ``tyre.combined`` (``CombinedModel.forces``: the friction
     ellipse keeps F_y0 and has no residual, ``kappa`` empty, the ellipse a path limit; the
-    combined-slip magic formula weights F_y0, and its residuals fix the slip ratios)."""
-    Fy0 = [tyre.force(alpha[i], Fz[i], q) for i in range(4)]
+    combined-slip magic formula weights F_y0, and its residuals fix the slip ratios). Each
+    tyre's camber ``gamma`` [rad] (4,) enters its pure-slip force (``ForceLaw.force``)."""
+    Fy0 = [tyre.force(alpha[i], Fz[i], q, gamma[i]) for i in range(4)]
     D_x = [q["mu_ratio"] * tyre.grip(Fz[i], q) for i in range(4)]
     return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz)
 
@@ -171,7 +172,8 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict):
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
                path_limits: tuple[PathLimit, ...] = LIMITS, states: Layout = Layout(),
                rates: Callable | None = None, params: Layout = Layout(),
-               loads: Callable | None = None, traits: dict | None = None) -> VehicleModel:
+               loads: Callable | None = None, traits: dict | None = None,
+               cambers: Callable | None = None) -> VehicleModel:
     """The free-speed model with (``lateral``: four-wheel) or without the lateral load
     transfer. Every other term is shared, so the two isolate the paper's effect. With a
     combined-slip model that has slip ratios (``tyre.combined.slip_ratios``: the combined-slip
@@ -182,8 +184,9 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     their time derivatives in ``rates(x, ax, ay, q) -> {state: d/dt}`` (made d/ds here as
     every other state's), its parameters in ``params`` (after the chassis', before the
     tyre's), its wheel loads in ``loads(ax, ay, V, beta, x, q) -> Fz`` (4,) [N] (default:
-    ``blocks.free_speed_loads``) and what the core may ask of it in ``traits`` (added to
-    ``speed`` and ``lateral``).
+    ``blocks.free_speed_loads``), its wheels' cambers in ``cambers(x, q)`` (4,) [rad]
+    (default: none) and what the core may ask of it in ``traits`` (added to ``speed`` and
+    ``lateral``).
     """
     combined = tyre.combined.slip_ratios
     params = PARAMS + params + tyre.params + tyre.combined_params
@@ -204,8 +207,9 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     Fx = wheel_shares(q["drive_front"]) * xs["F_drive"] \
         - wheel_shares(q["brake_front"]) * xs["F_brake"]
     slip_ratios = [zs[e.name] for e in SLIP_RATIOS] if combined else []
+    gamma = cambers(xs, q) if cambers is not None else (0.0,) * 4
     Fy, slip_residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx,
-                                    slip_ratios, q)
+                                    slip_ratios, q, gamma)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     FX, FY, Mz = body_forces(delta, beta, V, Fx, Fy, q)
     kappa = q["kappa"]

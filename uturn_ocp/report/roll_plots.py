@@ -5,7 +5,8 @@ Top: the roll angle phi [deg] of each model that rolls. Below, one panel per axl
 load transfer per tyre, (F_z,outer - F_z,inner) / 2 [N], of every model that transfers load
 (the quasi-static model's follows a_y at once), and, dotted, the roll model's elastic part
 (through the springs, bars and dampers; the rest acts at once through the roll centre and
-the unsprung mass). Only what the Results hold is drawn.
+the unsprung mass). Bottom: each wheel's camber to the road, of the models that give it.
+Only what the Results hold is drawn.
 """
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..analysis.results import Result
-from .styles import model_label, model_style, outside_legend
+from ..models import WHEELS
+from .styles import model_label, model_style, outside_legend, wheel_style
 
 
 def _transfer(result: Result, axle: str) -> np.ndarray:
@@ -33,8 +35,8 @@ def rolls(results: dict[str, Result]) -> bool:
 
 def load_transfer_figure(results: dict[str, Result]) -> Figure:
     """Roll angle and each axle's lateral load transfer vs time (see the module)."""
-    fig = Figure(figsize=(9, 9), layout="constrained")
-    roll_ax, front_ax, rear_ax = fig.subplots(3, 1, sharex=True)
+    fig = Figure(figsize=(9, 11), layout="constrained")
+    roll_ax, front_ax, rear_ax, camber_ax = fig.subplots(4, 1, sharex=True)
     drawable = {n: r for n, r in results.items() if r.trajectory and len(r.trajectory["t"])}
     for i, (name, r) in enumerate(drawable.items()):
         t = np.asarray(r.trajectory["t"], float)
@@ -42,6 +44,10 @@ def load_transfer_figure(results: dict[str, Result]) -> Figure:
         label = model_label(name) + ("" if r.success else f" ({r.status})")
         if "phi" in r.trajectory:
             roll_ax.plot(t, np.degrees(r.trajectory["phi"]), label=label, **style)
+        for w in WHEELS:
+            if f"gamma_{w}" in r.trajectory:
+                camber_ax.plot(t, np.degrees(r.trajectory[f"gamma_{w}"]),
+                               label=f"{model_label(name)}: {w}", **wheel_style(w, t.size))
         for ax, axle in ((front_ax, "front"), (rear_ax, "rear")):
             transfer = _transfer(r, axle)
             if not np.any(transfer):
@@ -53,9 +59,10 @@ def load_transfer_figure(results: dict[str, Result]) -> Figure:
     roll_ax.set_ylabel("roll angle φ [deg]")
     front_ax.set_ylabel("front transfer per tyre [N]")
     rear_ax.set_ylabel("rear transfer per tyre [N]")
-    rear_ax.set_xlabel("time t [s]")
-    for ax in (roll_ax, front_ax, rear_ax):
+    camber_ax.set_ylabel("camber to the road γ [deg]\n(> 0: top to the left)")
+    camber_ax.set_xlabel("time t [s]")
+    for ax in (roll_ax, front_ax, rear_ax, camber_ax):
         ax.grid(True, alpha=0.3)
-    outside_legend(fig, roll_ax, front_ax, rear_ax, ncol=3)
+    outside_legend(fig, roll_ax, front_ax, rear_ax, camber_ax, ncol=4)
     fig.suptitle("Roll and lateral load transfer (outer tyre's gain, inner tyre's loss)")
     return fig
