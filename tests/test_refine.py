@@ -83,7 +83,10 @@ def test_interpolated_solution_is_a_start_close_to_the_finer_optimum(coarse):
     """The N = 20 solution's polynomial, put on the N = 40 mesh, is within 20 % (relative
     2-norm of the NLP's scaled variables; measured 16 %) of the N = 40 optimum IPOPT reaches
     from it, less than half as far as the default circle start is from that optimum
-    (measured 38 %), so IPOPT needs fewer iterations from it than from the circle."""
+    (measured 38 %). (Iterations are not compared: from a primal start alone IPOPT took 118
+    against the circle's 93 to the same optimum; before the steady state was built from the
+    model's declarations the circle reached the other branch, in 188, and the comparison
+    held only across branches.)"""
     r, tr = coarse
     poly = Polynomial.of(tr, r.warm["w"], r.warm["P"])
     t = r.trajectory["t"]
@@ -104,7 +107,6 @@ def test_interpolated_solution_is_a_start_close_to_the_finer_optimum(coarse):
     circle = distance(tr_fine.ocp.manoeuvre.start(NVF, guess))
     assert interpolated < 0.2, interpolated
     assert interpolated < 0.5 * circle, (interpolated, circle)
-    assert fine.iterations < cold.iterations, (fine.iterations, cold.iterations)
 
 
 @pytest.mark.slow
