@@ -77,9 +77,13 @@ def defaults(speed: str, problem) -> tuple[str, ...]:
     bundled model of that kind whose optional sections (``requires``) the problem gives
     (the roll model when there is a ``vehicle.suspension``)."""
     more = tuple(n for n in BUNDLED if n not in pair(speed) and _MODELS[n].speed == speed
-                 and _MODELS[n].requires
-                 and all(value_at(problem, key) is not None for key in _MODELS[n].requires))
+                 and _MODELS[n].requires and not _missing(n, problem))
     return pair(speed) + more
+
+
+def _missing(name: str, problem) -> list[str]:
+    """The optional sections model ``name`` reads that ``problem`` does not have."""
+    return [key for key in info(name).requires if value_at(problem, key) is None]
 
 
 def check_speed(name: str, speed: str, manoeuvre: str) -> None:
@@ -92,10 +96,10 @@ def check_speed(name: str, speed: str, manoeuvre: str) -> None:
 
 def check_requires(name: str, problem) -> None:
     """An ArgumentError unless ``problem`` has every section model ``name`` reads."""
-    for key in info(name).requires:
-        if value_at(problem, key) is None:
-            raise ArgumentError("model", name, f"needs the problem's {key} section, which "
-                                f"{problem.name!r} does not have ({info(name).description})")
+    missing = _missing(name, problem)
+    if missing:
+        raise ArgumentError("model", name, f"needs the problem's {missing[0]} section, which "
+                            f"{problem.name!r} does not have ({info(name).description})")
 
 
 def info(name: str) -> ModelInfo:
