@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
-from helpers import assert_matches_finite_differences, derivatives_of
+from helpers import assert_matches_finite_differences, bundled, derivatives_of, run_cli
 from uturn_ocp.analysis.integrate import simulate
 from uturn_ocp.models import TyreModel, registry, steady_state
 from uturn_ocp.models.blocks import G
@@ -22,7 +22,7 @@ ROLL = "four_wheel_roll"
 
 @pytest.fixture(scope="module")
 def problem():
-    return uo.load_problem("problems/nvf_roll.yaml")
+    return uo.load_problem(bundled("nvf_roll"))
 
 
 def _model(problem, name=ROLL):
@@ -220,3 +220,23 @@ def test_each_wheel_gets_its_camber_thrust(problem):
     # first order at the small slips of a front tyre
     assert float(tyre.force(y["alpha_f"], y["Fz_fr"], q, expected["fr"])) > float(
         tyre.force(y["alpha_f"], y["Fz_fr"], q, 0.0))
+
+
+@pytest.mark.parametrize("overrides, key, words", [
+    ({"vehicle.suspension.unsprung_mass_front": 190.0}, "vehicle.suspension.unsprung_mass_front",
+     "sprung mass of at least 0.5"),
+    ({"vehicle.suspension.wheel_rate_front": 10.0, "vehicle.suspension.wheel_rate_rear": 10.0,
+      "vehicle.suspension.anti_roll_front": 0.0, "vehicle.suspension.anti_roll_rear": 0.0},
+     "vehicle.suspension.wheel_rate_front", "the body falls over"),
+    ({"vehicle.suspension.unsprung_cg_height": 0.99, "vehicle.cg_height": 0.1},
+     "vehicle.suspension.unsprung_cg_height", "above the ground"),
+])
+def test_a_suspension_that_cannot_hold_the_car_is_one_line(overrides, key, words, capsys):
+    """A car whose suspension cannot stand is refused in one line naming the key changed,
+    exit 2, before any solve; a roll model on a car without a suspension likewise."""
+    sets = [a for k, v in overrides.items() for a in ("--set", f"{k}={v}")]
+    code, out, err = run_cli(["solve", bundled("nvf_roll"), *sets], capsys)
+    assert code == 2 and not out and len(err.strip().splitlines()) == 1, err
+    assert key in err and words in err, err
+    code, out, err = run_cli(["solve", "--model", ROLL], capsys)
+    assert code == 2 and "needs the problem's vehicle.suspension section" in err, err

@@ -12,6 +12,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..config.errors import ProblemError
+from ..config.schema import value_at
 from .blocks import (G, cg_distances, downforce, drag, free_speed_loads, lateral_load_transfer,
                      static_loads)
 from .layout import Entry, Layout
@@ -56,11 +57,7 @@ def values(problem) -> dict:
     """``q`` of ``problem``'s suspension and chassis (numeric), for the closed forms."""
     layout = PARAMS + PITCH_PARAMS
     q = layout.unpack(layout.values(problem))
-    for name, key in CHASSIS_KEYS.items():
-        node = problem
-        for part in key.split("."):
-            node = getattr(node, part)
-        q[name] = node
+    q.update({name: value_at(problem, key) for name, key in CHASSIS_KEYS.items()})
     return q
 
 
@@ -282,27 +279,21 @@ def check(problem, changed=()) -> None:
     q = values(problem)
     base = "vehicle.suspension."
 
-    def blame(keys, value_of, allowed):
+    def blame(keys, allowed):
         key = next((k for k in keys if k in changed), keys[0])
-        raise ProblemError(key, value_of(key), allowed)
-
-    def value(key):
-        node = problem
-        for part in key.split("."):
-            node = getattr(node, part)
-        return node
+        raise ProblemError(key, value_at(problem, key), allowed)
 
     masses = (base + "unsprung_mass_front", base + "unsprung_mass_rear", "vehicle.mass")
     if q["m_uf"] + q["m_ur"] > (1 - MIN_SPRUNG_SHARE) * q["m"]:
-        blame(masses, value, f"must leave a sprung mass of at least {MIN_SPRUNG_SHARE:g} of "
+        blame(masses, f"must leave a sprung mass of at least {MIN_SPRUNG_SHARE:g} of "
               f"the car: unsprung masses {q['m_uf']:.6g} + {q['m_ur']:.6g} kg together at most "
               f"{(1 - MIN_SPRUNG_SHARE) * q['m']:.6g} kg (vehicle.mass = {q['m']:.6g} kg)")
     m_s, a_s, h_s, h_ra = sprung_mass(q)
     if not 0 < a_s < q["L"]:
-        blame(masses, value, f"must put the sprung mass' CG between the axles: it is "
+        blame(masses, f"must put the sprung mass' CG between the axles: it is "
               f"{a_s:.6g} m behind the front axle (wheelbase {q['L']:.6g} m)")
     if h_s <= 0:
-        blame((base + "unsprung_cg_height", "vehicle.cg_height") + masses, value,
+        blame((base + "unsprung_cg_height", "vehicle.cg_height") + masses,
               f"must leave the sprung mass' CG above the ground: h_s = {h_s:.6g} m (the CG "
               f"height {q['h']:.6g} m less the unsprung masses at {q['h_u']:.6g} m)")
     K = sum(roll_stiffness(q))
@@ -310,6 +301,6 @@ def check(problem, changed=()) -> None:
     if K <= gravity:
         stiffness = tuple(base + k for k in ("wheel_rate_front", "wheel_rate_rear",
                                              "anti_roll_front", "anti_roll_rear"))
-        blame(stiffness, value, f"must give a roll stiffness K (k_w t^2 / 2 per axle plus the "
+        blame(stiffness, f"must give a roll stiffness K (k_w t^2 / 2 per axle plus the "
               f"bars) above the sprung mass' gravity moment m_s g h' = {gravity:.6g} N m/rad, "
               f"or the body falls over: K = {K:.6g} N m/rad")
