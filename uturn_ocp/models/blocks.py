@@ -37,11 +37,16 @@ def lateral_load_transfer(ay, q):
     return q["lambda_f"] * moment / q["tf"], (1 - q["lambda_f"]) * moment / q["tr"]
 
 
+def wheel_loads(front, rear, dFf, dFr):
+    """(F_zfl, F_zfr, F_zrl, F_zrr) [N] of one front and one rear tyre's load ``front``,
+    ``rear`` before the lateral transfer and each axle's transfer per tyre ``dFf``, ``dFr``
+    (a_y > 0, a left turn: the right, outer, tyres gain)."""
+    return ca.vertcat(front - dFf, front + dFf, rear - dFr, rear + dFr)
+
+
 def transferred_loads(ay, q):
     """(F_zfl, F_zfr, F_zrl, F_zrr) [N]: the static loads with the lateral transfer at a_y."""
-    Nf, Nr = static_loads(q)
-    dFf, dFr = lateral_load_transfer(ay, q)
-    return ca.vertcat(Nf - dFf, Nf + dFf, Nr - dFr, Nr + dFr)
+    return wheel_loads(*static_loads(q), *lateral_load_transfer(ay, q))
 
 
 def slip_angles(x, q):
@@ -133,8 +138,7 @@ def free_speed_loads(ax, ay, V, beta, q, lateral: bool):
     rear = Nr + dx + (1 - q["aero_front"]) * lift / 2
     if not lateral:
         return ca.vertcat(front, front, rear, rear)
-    dFf, dFr = lateral_load_transfer(ay, q)
-    return ca.vertcat(front - dFf, front + dFf, rear - dFr, rear + dFr)
+    return wheel_loads(front, rear, *lateral_load_transfer(ay, q))
 
 
 def wheel_shares(front):

@@ -14,10 +14,10 @@ from __future__ import annotations
 import casadi as ca
 
 from .base import SLIP, WHEEL_LOAD, VehicleModel, constant_speed
-from .blocks import WHEELS, static_loads
+from .blocks import WHEELS, static_loads, wheel_loads
 from .layout import Entry, Layout
-from .suspension import (PARAMS, cambers, roll_acceleration, roll_damping,
-                         roll_load_transfer, roll_stiffness)
+from .suspension import (PARAMS, cambers, roll_acceleration, roll_load_transfer,
+                         roll_transfer_parts)
 from .tyres import TyreModel
 
 STATES = Layout.of(
@@ -29,9 +29,7 @@ STATES = Layout.of(
 
 def loads(ay, x, q):
     """(F_zfl, F_zfr, F_zrl, F_zrr) [N]: the static loads with the timed lateral transfer."""
-    Nf, Nr = static_loads(q)
-    dFf, dFr = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
-    return ca.vertcat(Nf - dFf, Nf + dFf, Nr - dFr, Nr + dFr)
+    return wheel_loads(*static_loads(q), *roll_load_transfer(x["phi"], x["phi_rate"], ay, q))
 
 
 def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
@@ -61,12 +59,10 @@ part through the roll centre and the unsprung mass, acts at once), and the cambe
 def transfer(x, ay, q) -> dict:
     """The OUTPUTS: each axle's transfer per tyre and its elastic part [N], each wheel's
     camber [rad]."""
-    front, rear = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
-    (K_f, K_r), (C_f, C_r) = roll_stiffness(q), roll_damping(q)
+    (geo_f, el_f), (geo_r, el_r) = roll_transfer_parts(x["phi"], x["phi_rate"], ay, q)
     gamma = dict(zip((f"gamma_{w}" for w in WHEELS), cambers(x["phi"], q)))
-    return {**gamma, "dFz_front": front, "dFz_rear": rear,
-            "dFz_elastic_front": (K_f * x["phi"] + C_f * x["phi_rate"]) / q["tf"],
-            "dFz_elastic_rear": (K_r * x["phi"] + C_r * x["phi_rate"]) / q["tr"]}
+    return {**gamma, "dFz_front": geo_f + el_f, "dFz_rear": geo_r + el_r,
+            "dFz_elastic_front": el_f, "dFz_elastic_rear": el_r}
 
 
 def build(tyre: TyreModel) -> VehicleModel:

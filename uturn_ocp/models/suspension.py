@@ -14,7 +14,7 @@ import casadi as ca
 from ..config.errors import ProblemError
 from ..config.schema import value_at
 from .blocks import (G, cg_distances, downforce, drag, free_speed_loads, lateral_load_transfer,
-                     static_loads)
+                     static_loads, wheel_loads)
 from .layout import Entry, Layout
 
 
@@ -109,18 +109,26 @@ def roll_acceleration(phi, phi_rate, ay, q):
     return moment / (q["Ixs"] + m_s * arm ** 2)
 
 
-def roll_load_transfer(phi, phi_rate, ay, q):
-    """(dF_zf, dF_zr): load gained by each outer (lost by each inner) tyre [N], per axle i
-    (dF_zi t_i = geometric + unsprung + elastic): the sprung mass' share on the axle through
-    its roll centre m_si a_y h_rci (m_sf = m_s b_s / L, at once), the unsprung mass' m_ui a_y
-    h_u (at once) and the suspension's moment K_i phi + C_i phi' (through the roll)."""
+def roll_transfer_parts(phi, phi_rate, ay, q):
+    """((geometric, elastic) front, (geometric, elastic) rear): each axle's lateral load
+    transfer per tyre [N] in its two parts, dF_zi t_i = m_si a_y h_rci + m_ui a_y h_u (the
+    sprung mass' share on the axle through its roll centre, m_sf = m_s b_s / L, and the
+    unsprung mass': at once) + K_i phi + C_i phi' (the suspension's moment: through the
+    roll)."""
     m_s, a_s, _, _ = sprung_mass(q)
     (K_f, K_r), (C_f, C_r) = roll_stiffness(q), roll_damping(q)
-    front = (m_s * (q["L"] - a_s) / q["L"] * ay * q["h_rcf"] + q["m_uf"] * ay * q["h_u"]
-             + K_f * phi + C_f * phi_rate)
-    rear = (m_s * a_s / q["L"] * ay * q["h_rcr"] + q["m_ur"] * ay * q["h_u"]
-            + K_r * phi + C_r * phi_rate)
-    return front / q["tf"], rear / q["tr"]
+    geometric = (m_s * (q["L"] - a_s) / q["L"] * ay * q["h_rcf"] + q["m_uf"] * ay * q["h_u"],
+                 m_s * a_s / q["L"] * ay * q["h_rcr"] + q["m_ur"] * ay * q["h_u"])
+    elastic = (K_f * phi + C_f * phi_rate, K_r * phi + C_r * phi_rate)
+    return ((geometric[0] / q["tf"], elastic[0] / q["tf"]),
+            (geometric[1] / q["tr"], elastic[1] / q["tr"]))
+
+
+def roll_load_transfer(phi, phi_rate, ay, q):
+    """(dF_zf, dF_zr): load gained by each outer (lost by each inner) tyre [N], per axle: the
+    sum of its two parts (:func:`roll_transfer_parts`)."""
+    (geo_f, el_f), (geo_r, el_r) = roll_transfer_parts(phi, phi_rate, ay, q)
+    return geo_f + el_f, geo_r + el_r
 
 
 def cambers(phi, q):
@@ -248,8 +256,7 @@ def timed_loads(ax, ay, V, beta, x, q):
                              q)
     front = Nf - dx + q["aero_front"] * lift / 2
     rear = Nr + dx + (1 - q["aero_front"]) * lift / 2
-    dFf, dFr = roll_load_transfer(x["phi"], x["phi_rate"], ay, q)
-    return ca.vertcat(front - dFf, front + dFf, rear - dFr, rear + dFr)
+    return wheel_loads(front, rear, *roll_load_transfer(x["phi"], x["phi_rate"], ay, q))
 
 
 def steady_loads(ax, ay, V, beta, q):
@@ -259,8 +266,8 @@ def steady_loads(ax, ay, V, beta, q):
     :func:`roll_steady`), the longitudinal transfer the quasi-static one."""
     _, lam, h_eq = roll_steady(q)
     Fz = free_speed_loads(ax, ay, V, beta, q, False)
-    dFf, dFr = lateral_load_transfer(ay, {**q, "lambda_f": lam, "h": h_eq})
-    return ca.vertcat(Fz[0] - dFf, Fz[1] + dFf, Fz[2] - dFr, Fz[3] + dFr)
+    return wheel_loads(Fz[0], Fz[2], *lateral_load_transfer(ay, {**q, "lambda_f": lam,
+                                                                   "h": h_eq}))
 
 
 MIN_SPRUNG_SHARE = 0.5
