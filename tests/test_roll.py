@@ -3,6 +3,7 @@ turn is the quasi-static model's with the suspension's split, its roll dynamics 
 closed-form second-order system, and a stiff suspension gives the quasi-static optimum."""
 from __future__ import annotations
 
+import json
 import math
 
 import casadi as ca
@@ -240,3 +241,14 @@ def test_a_suspension_that_cannot_hold_the_car_is_one_line(overrides, key, words
     assert key in err and words in err, err
     code, out, err = run_cli(["solve", "--model", ROLL], capsys)
     assert code == 2 and "needs the problem's vehicle.suspension section" in err, err
+
+
+@pytest.mark.slow
+def test_the_roll_model_verifies_on_the_default_mesh(capsys):
+    """`solve problems/nvf_roll.yaml --model four_wheel_roll --verify` passes on the default
+    mesh: the IDAS re-integration of the optimal steer stays on the collocated path."""
+    code, out, err = run_cli(["solve", bundled("nvf_roll"), "--model", ROLL, "--verify",
+                              "--json"], capsys)
+    assert code == 0, err
+    verification = json.loads(out)["results"][ROLL]["verification"]
+    assert verification["passed"], verification
