@@ -57,8 +57,9 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
 
     ``warm_start``: a solved Result of the same structure to start from (primal and dual);
     ``kind``: the solver's option set (``solve.backends.KINDS``), by default 'warm' with a
-    usable warm start and 'cold' without one; ``fractions``: interval lengths as fractions of T (None: the graded default
-    mesh); ``start``: a start point (``ocp.Start``) instead of the default circle.
+    usable warm start and 'cold' without one; ``fractions``: interval lengths as fractions of
+    T (None: the graded default mesh); ``start``: a start point (``ocp.Start``) instead of
+    the default circle.
     """
     warm = warm_start.warm if warm_start is not None else None
     return result_of(nlp.solve(problem, model, intervals, warm, kind, fractions, start))

@@ -6,10 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..models import PAIR, WHEELS, TyreModel, limit_reached
-from ..models import registry
-from ..ocp import MANOEUVRES
+from ..models import PAIR, WHEELS, TyreModel, limit_reached, registry
 from ..models.registry import FREE_PAIR
+from ..ocp import MANOEUVRES
 from ..solve.nlp import Solution
 
 METRICS = ("success", "status", "message", "final_time", "effective_radius", "width",
@@ -230,7 +229,6 @@ def radius_ratio(results: dict) -> float | None:
     if b is None or f is None or not (b.success and f.success):
         return None
     return f.effective_radius / b.effective_radius
-
 
 
 def ratios(results: dict) -> dict:

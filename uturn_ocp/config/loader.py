@@ -9,9 +9,7 @@ problem. The physics of the values is checked a layer up (``models.validity``); 
 from __future__ import annotations
 
 import copy
-import os
 import re
-import stat
 from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
@@ -19,7 +17,7 @@ from typing import Any, Mapping
 import yaml
 
 from .errors import NO_VALUE, ProblemError
-from .files import kind as file_kind
+from .files import read_bounded
 from .messages import parse, require_mapping
 from .schema import Problem
 
@@ -112,23 +110,7 @@ def read_yaml(path: str | Path) -> Any:
     """The raw document in a YAML file; an unreadable, oversized or malformed file is a
     ProblemError."""
     path = Path(path)
-    try:
-        # non-blocking: opening a FIFO for reading would otherwise wait for a writer
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as fh:
-            kind = os.fstat(fh.fileno()).st_mode
-            if not stat.S_ISREG(kind):
-                raise ProblemError("", NO_VALUE, f"is not a regular file (a {file_kind(kind)}); "
-                                   "only regular files are read", str(path))
-            data = fh.read(MAX_FILE_BYTES + 1)
-    except FileNotFoundError:
-        raise ProblemError("", NO_VALUE, "file not found", str(path)) from None
-    except OSError as exc:
-        reason = exc.strerror or type(exc).__name__
-        raise ProblemError("", NO_VALUE, f"cannot read the file ({reason})", str(path)) from None
-    if len(data) > MAX_FILE_BYTES:
-        raise ProblemError("", NO_VALUE, f"file is larger than {MAX_FILE_BYTES} bytes, the "
-                           "limit for a problem file", str(path))
+    data = read_bounded(path, MAX_FILE_BYTES, "a problem file")
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError:

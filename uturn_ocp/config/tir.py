@@ -33,14 +33,13 @@ import difflib
 import math
 import os
 import re
-import stat
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
 from typing import Mapping
 
 from .errors import NO_VALUE, ProblemError
-from .files import kind as file_kind
+from .files import read_bounded
 
 MAX_TIR_BYTES = 1 << 20
 """Largest ``.tir`` read [bytes] (1 MiB; a full MF 6.2 file is about 30 kB)."""
@@ -150,31 +149,12 @@ class TirFile:
 
 
 def _read_bytes(path: Path) -> bytes:
-    """At most MAX_TIR_BYTES + 1 bytes of a regular file (never blocks on a FIFO; as
-    ``loader.read_yaml`` does)."""
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        with os.fdopen(fd, "rb") as fh:
-            mode = os.fstat(fh.fileno()).st_mode
-            if not stat.S_ISREG(mode):
-                raise ProblemError("", NO_VALUE, f"is not a regular file (a {file_kind(mode)}); "
-                                   "only regular files are read", str(path))
-            if os.fstat(fh.fileno()).st_size > MAX_TIR_BYTES:
-                raise ProblemError("", NO_VALUE, f"file is larger than {MAX_TIR_BYTES} bytes, "
-                                   "the limit for a tyre property file", str(path))
-            data = fh.read(MAX_TIR_BYTES + 1)
-    except FileNotFoundError:
-        raise ProblemError("", NO_VALUE, "file not found", str(path)) from None
-    except IsADirectoryError:
+    """At most MAX_TIR_BYTES of a regular file (``files.read_bounded``; a directory is named
+    as one, where the YAML loader says it cannot read it)."""
+    if Path(path).is_dir():
         raise ProblemError("", NO_VALUE, "is not a regular file (a directory); only regular "
-                           "files are read", str(path)) from None
-    except OSError as exc:
-        raise ProblemError("", NO_VALUE, f"cannot read the file ({exc.strerror or exc})",
-                           str(path)) from None
-    if len(data) > MAX_TIR_BYTES:
-        raise ProblemError("", NO_VALUE, f"file is larger than {MAX_TIR_BYTES} bytes, the "
-                           "limit for a tyre property file", str(path))
-    return data
+                           "files are read", str(path))
+    return read_bounded(path, MAX_TIR_BYTES, "a tyre property file")
 
 
 def _strip_comment(text: str) -> str:

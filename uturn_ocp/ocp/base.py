@@ -102,7 +102,6 @@ q)`` (the first node) return :data:`Constraints`
         names += ["scale_T"] if self.horizon.free else []
         return tuple(names + [f"scale_{e.name}" for e in self.globals])
 
-
     def complete_scales(self, scales: Mapping[str, float]) -> dict:
         """``{scale name: value}`` of every scale this OCP needs (``scale_names``): the
         manoeuvre's ``scales`` where it gives one (extra names ignored), else the variable's
