@@ -14,11 +14,9 @@ from uturn_ocp.models.tyres import TyreModel
 NAME = "four_wheel_even"
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
+def wheel_forces(tyre: TyreModel, alpha, ay, q, x):
     Fz = transferred_loads(ay, {**q, "lambda_f": 0.5})
-    Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),
-                    tyre.force(alpha_r, Fz[2], q), tyre.force(alpha_r, Fz[3], q))
-    return Fz, Fy
+    return Fz, ca.vertcat(*tyre.forces(alpha, Fz, q))
 
 
 def build(tyre: TyreModel) -> VehicleModel:

@@ -26,11 +26,9 @@ def params(tau: float) -> Layout:
                            derive=lambda problem: tau))
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
+def wheel_forces(tyre: TyreModel, alpha, ay, q, x):
     Fz = transferred_loads(x["a_t"], q)
-    Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),
-                    tyre.force(alpha_r, Fz[2], q), tyre.force(alpha_r, Fz[3], q))
-    return Fz, Fy
+    return Fz, ca.vertcat(*tyre.forces(alpha, Fz, q))
 
 
 def rates(x, ay, q) -> dict:

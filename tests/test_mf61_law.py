@@ -179,3 +179,48 @@ def test_nvf_tir_solves_and_verifies_with_both_models():
         assert result.success, name
         assert checks[name].passed, name
     assert results["four_wheel"].metrics()["effective_radius"] > results["bicycle"].metrics()["effective_radius"]
+
+
+ALL_TERMS = Path(__file__).parent / "data" / "mf61_all_terms.tir"
+
+
+def _straight(name, problem):
+    """The outputs of model ``name`` running straight at 10 m/s (zero slip angle, camber,
+    steer; every slip ratio of a combined-slip model 0.05)."""
+    model = build(name, tyres.TyreModel.of(problem.tyre))
+    X = [10.0 if e.name == "V" else 0.0 for e in model.x.entries]
+    Z = [0.05 if e.name.startswith("kappa") else 0.0 for e in model.z.entries]
+    P = model.param_values(problem)
+    y = model.evaluate(X, np.zeros(model.u.size), Z, P)["y"][0]
+    return model, model.y.unpack(y)
+
+
+@pytest.mark.parametrize("name", ["bicycle", "four_wheel", "bicycle_free", "four_wheel_free"])
+def test_a_right_wheel_has_the_mirror_image_tyre(name):
+    """A file with ply-steer and conicity terms (the all-terms test file) is handed: a right
+    wheel's tyre is the left one's mirror image, -F_y(-alpha, -gamma), as MF-Tyre mirrors a
+    file used on the other side. Running straight, each tyre pushes sideways, but the right one
+    as much the other way, so no axle pushes the car off its line; with the left tyre on every
+    wheel (before the mirroring) each axle pushed 2 F_y(0, 0). The bundled tyre is symmetric,
+    so it is not handed and the bicycles keep one slip row per axle."""
+    free = {"tyre.combined": {"type": "mf61"}} if name.endswith("free") else {}
+    problem = uo.load_problem(PROBLEMS / ("nvf_tir_hairpin.yaml" if free else "nvf_tir.yaml"),
+                              {"tyre.tir": str(ALL_TERMS), **free})
+    model, y = _straight(name, problem)
+    assert model.tyre.handed
+    tyre, q = _numeric(problem)
+    left = float(y["Fy_fl"])
+    assert abs(left) > 10.0                       # the file's ply-steer and conicity
+    if not free:
+        assert left == pytest.approx(float(tyre.force(0.0, y["Fz_fl"], q)), rel=1e-12)
+    for axle in ("f", "r"):
+        pair = float(y[f"Fy_{axle}l"]), float(y[f"Fy_{axle}r"])
+        assert pair[0] + pair[1] == pytest.approx(0.0, abs=1e-9 * abs(left))
+    slip = next(lim for lim in model.path_limits if lim.name == "slip")
+    assert slip.size == 4                         # a right wheel's limit is its mirror's
+    assert float(tyre.slip_limit(q, 900.0, -1.0)) != pytest.approx(
+        float(tyre.slip_limit(q, 900.0, 1.0)), rel=1e-6)
+    a = 0.04
+    assert float(tyre.force(a, 900.0, q, 0.01, -1.0)) == pytest.approx(
+        -float(tyre.force(-a, 900.0, q, -0.01)), rel=1e-13)
+    assert not tyres.TyreModel.of(uo.load_problem(TIR_PROBLEM).tyre).handed

@@ -20,7 +20,8 @@ import re
 import types
 from typing import Annotated, Any, Literal, Optional, Union, get_args, get_origin
 
-from pydantic import BaseModel, Field, model_validator
+from pydantic import BaseModel, BeforeValidator, Field, model_validator
+from pydantic_core import PydanticCustomError
 
 from .frozen import _Frozen
 from .errors import ArgumentError
@@ -169,6 +170,21 @@ class TirScaling(_Frozen):
     LVYKA: _SCALE = Field(default=1.0, description="combined slip: kappa-induced F_y [-]")
 
 
+RELAXATION_FROM_FILE = "tir"
+"""``tyre.relaxation_length`` that takes the lengths from the ``.tir`` file."""
+
+
+def _relaxation_length(value: Any) -> Any:
+    """null, ``'tir'`` or a length in (0, 2] m (a float)."""
+    if value is None or value == RELAXATION_FROM_FILE:
+        return value
+    if isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and math.isfinite(value) and 0 < value <= 2:
+        return float(value)
+    raise PydanticCustomError("relaxation_length", "must be a length > 0 and <= 2 m, 'tir' "
+                              "(the file's, at each tyre's load) or null (no lag)")
+
+
 class Tyre(_Frozen):
     """The tyre: its grip curve, its lateral force law and its combined-slip model, each one of
     the YAML classes registered under its ``type`` (``models/tyres/<law>.py``). With ``tir``,
@@ -187,6 +203,13 @@ class Tyre(_Frozen):
     scaling: TirScaling = Field(
         default_factory=TirScaling, description="Magic Formula scaling factors, with "
         "tyre.tir, each multiplying the file's [-]")
+    relaxation_length: Annotated[Union[float, str, None],
+                                 BeforeValidator(_relaxation_length)] = Field(
+        default=None, description="lateral relaxation length sigma_y: each tyre's slip "
+        "angle alpha' follows its axle's kinematic one, sigma_y d(alpha')/dt = u (alpha - "
+        "alpha'), u the wheel's forward speed [m]; null means no lag (the force follows the "
+        "slip at once); 'tir' means the file's at each tyre's load, |K_ya| / C_y (with "
+        "tyre.tir and its [STRUCTURAL] LATERAL_STIFFNESS)")
     grip: Annotated[Any, GRIP]
     law: Annotated[Any, LAW] = Field(  # the YAML of the default, validated as given
         default={"type": "magic_formula", "alpha_peak": math.radians(8)}, validate_default=True)

@@ -20,18 +20,19 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-from .blocks import G, WHEELS, chassis, lateral_acceleration, slip_angles
+from .blocks import SIDES, G, WHEELS, chassis, lateral_acceleration, slip_angles
 from .layout import Entry, Layout
 from .suspension import front_share
-from .tyres import TyreModel
+from .tyres import TyreModel, relaxation
 
 STATES = Layout.of(
     Entry("x", "m", "CG position along the initial heading", nominal=10.0, pose=True),
     Entry("y", "m", "CG position to the left of the initial heading", nominal=10.0, pose=True),
     Entry("psi", "rad", "yaw angle", nominal=math.pi, pose=True),
-    Entry("beta", "rad", "sideslip angle of the CG velocity", nominal=0.05),
-    Entry("r", "rad/s", "yaw rate", nominal=1.0),
-    Entry("delta", "rad", "road-wheel steer angle", limit="delta_max", label="steer"),
+    Entry("beta", "rad", "sideslip angle of the CG velocity", nominal=0.05, straight=True),
+    Entry("r", "rad/s", "yaw rate", nominal=1.0, straight=True),
+    Entry("delta", "rad", "road-wheel steer angle", limit="delta_max", label="steer",
+          straight=True),
 )
 """The planar chassis' states (a model adds its own after them: ``constant_speed``)."""
 CONTROLS = Layout.of(Entry("delta_rate", "rad/s", "road-wheel steer rate", limit="delta_rate_max",
@@ -89,30 +90,56 @@ SLIP = PathLimit("slip", "rad", 2, -1.0, 1.0, "axle slip angles within the slip 
 WHEEL_LOAD = PathLimit("wheel_load", "N", 4, 0.0, np.inf, "no tyre pulls on the road", TYRES)
 
 
-def slip_rows(tyre: TyreModel, alpha_f, alpha_r, Fz, q) -> tuple[PathLimit, object, object]:
-    """(the slip limit, |alpha| / limit rows, the limit of each row [rad]): :data:`SLIP`, one
-    row per axle, where the law's limit is one number; with a load-dependent limit
-    (``ForceLaw.load_dependent_slip``) one row per tyre, each axle's slip angle over the
-    limit at that tyre's load ``Fz`` (4,) [N], but one row for an axle whose two loads are
-    the same expression (a bicycle's), so that no two constraint rows are identical (LICQ)."""
-    if not tyre.load_dependent_slip:
+def slip_rows(tyre: TyreModel, alpha, Fz, q) -> tuple[PathLimit, object, object]:
+    """(the slip limit, |alpha| / limit rows, the limit of each row [rad]) of the four tyres
+    at the slip angles their forces see, ``alpha`` (4,) [rad] in ``WHEELS`` order (each
+    axle's kinematic one for both its tyres, or each tyre's transient one with a relaxation
+    length), at loads ``Fz`` (4,) [N]. An axle gives one row where its two tyres would give
+    the same one: the same slip angle and, where the limit depends on the load
+    (``ForceLaw.load_dependent_slip``), the same load expression (``ca.is_equal``: the
+    bicycles), and the tyre not handed (a right wheel's limit is then its mirror image's);
+    else one row per tyre. So no two constraint rows are identical (LICQ). Where both axles
+    give one row and the law's limit is one number it is :data:`SLIP`, as it always was."""
+    pairs = (("front axle", (0, 1)), ("rear axle", (2, 3)))
+
+    def same(i, j):
+        return (not tyre.handed and ca.is_equal(alpha[i], alpha[j], SAME_LOAD_DEPTH)
+                and (not tyre.load_dependent_slip
+                     or ca.is_equal(Fz[i], Fz[j], SAME_LOAD_DEPTH)))
+
+    if not tyre.load_dependent_slip and all(same(*pair) for _, pair in pairs):
         limit = tyre.slip_limit(q)
-        return SLIP, ca.vertcat(alpha_f, alpha_r) / limit, ca.repmat(limit, 2, 1)
+        return SLIP, ca.vertcat(alpha[0], alpha[2]) / limit, ca.repmat(limit, 2, 1)
     rows, limits, parts = [], [], []
-    for axle, alpha, pair in (("front axle", alpha_f, (0, 1)), ("rear axle", alpha_r, (2, 3))):
-        same = ca.is_equal(Fz[pair[0]], Fz[pair[1]], SAME_LOAD_DEPTH)
-        for i in pair[:1] if same else pair:
-            limit = tyre.slip_limit(q, Fz[i])
-            rows.append(alpha / limit)
+    for axle, pair in pairs:
+        one = same(*pair)
+        for i in pair[:1] if one else pair:
+            limit = tyre.slip_limit(q, Fz[i], SIDES[i])
+            rows.append(alpha[i] / limit)
             limits.append(limit)
-            parts.append(axle if same else TYRES[i])
+            parts.append(axle if one else TYRES[i])
     limit = PathLimit("slip", "rad", len(rows), -1.0, 1.0, "slip angles within the slip limit "
-                      "at each tyre's load", tuple(parts))
+                      "(at each tyre's load where it depends on it)", tuple(parts))
     return limit, ca.vertcat(*rows), ca.vertcat(*limits)
 
 
+def relaxation_states(tyre: TyreModel) -> Layout:
+    """The transient slip angles a relaxation length adds to a model's states (none
+    without)."""
+    return relaxation.STATES if tyre.relaxation is not None else Layout()
+
+
+def tyre_slips(tyre: TyreModel, kinematic, x) -> tuple:
+    """The slip angle each tyre's force sees (4,) [rad]: its axle's ``kinematic`` one, or with
+    a relaxation length its transient one, the state ``alpha_t_<wheel>`` of ``x``."""
+    if tyre.relaxation is None:
+        return tuple(kinematic)
+    return tuple(x[e.name] for e in relaxation.STATES.entries)
+
+
 SAME_LOAD_DEPTH = 8
-"""How deep two load expressions are compared to find them the same (``ca.is_equal``)."""
+"""How deep two slip or load expressions are compared to find them the same
+(``ca.is_equal``)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -193,8 +220,10 @@ def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
                    output_values: Callable | None = None) -> VehicleModel:
     """The constant-speed planar model on the wheel loads and tyre forces of one model.
 
-    ``wheel_forces(tyre, alpha_f, alpha_r, ay, q, x) -> (Fz, Fy)``, each (4,) in ``WHEELS``
-    order [N], ``x`` every state by name; ``path_limits`` chooses among :data:`SLIP` and
+    ``wheel_forces(tyre, alpha, ay, q, x) -> (Fz, Fy)``, each (4,) in ``WHEELS`` order [N],
+    ``alpha`` (4,) the slip angle each tyre's force sees (its axle's kinematic one, or with a
+    relaxation length, ``tyre.relaxation``, its transient one, a state whose lag this adds),
+    ``x`` every state by name; ``path_limits`` chooses among :data:`SLIP` and
     :data:`WHEEL_LOAD`. A model with states of its own (load transfer with timing, say)
     declares them in ``states`` (after the planar ones, each with its nominal scale and start
     value), their time derivatives in ``rates(x, ay, q) -> {state: derivative}``, and its own
@@ -202,20 +231,24 @@ def constant_speed(name: str, tyre: TyreModel, wheel_forces: Callable,
     declarations. Its own outputs (after the shared ``OUTPUTS``) are ``outputs``, with their
     values ``output_values(x, ay, q) -> {output: expression}``.
     """
-    layout = STATES + states
+    layout = STATES + states + relaxation_states(tyre)
     params = VEHICLE_PARAMS + params + tyre.params
     x, xs = layout.symbols("x")
     u, us = CONTROLS.symbols("u")
     z, zs = ALGEBRAICS.symbols("z")
     p, q = params.symbols("p")
     alpha_f, alpha_r = slip_angles(xs, q)
-    Fz, Fy = wheel_forces(tyre, alpha_f, alpha_r, zs["ay"], q, xs)
+    kinematic = (alpha_f, alpha_f, alpha_r, alpha_r)
+    alpha = tyre_slips(tyre, kinematic, xs)
+    Fz, Fy = wheel_forces(tyre, alpha, zs["ay"], q, xs)
     Fyf, Fyr = Fy[0] + Fy[1], Fy[2] + Fy[3]
     own = rates(xs, zs["ay"], q) if states else {}
+    if tyre.relaxation is not None:
+        own.update(tyre.relaxation.rates(kinematic, alpha, q["V"], xs["beta"], xs["r"], Fz, q))
     xdot = layout.stack({**chassis(xs, us, Fy, q), **own})
     alg = zs["ay"] - lateral_acceleration(xs["delta"], Fyf, Fyr, q)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
-    slip, slip_h, slip_scale = slip_rows(tyre, alpha_f, alpha_r, Fz, q)
+    slip, slip_h, slip_scale = slip_rows(tyre, alpha, Fz, q)
     path_limits = tuple(slip if lim is SLIP else lim for lim in path_limits)
     limits = {"slip": (slip_h, slip_scale),
               "wheel_load": (Fz / (q["m"] * G), ca.repmat(q["m"] * G, 4, 1))}

@@ -8,11 +8,12 @@ from .blocks import static_loads
 from .tyres import TyreModel
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
-    """Static loads on every tyre; each axle's two tyres give the same force [N]."""
+def wheel_forces(tyre: TyreModel, alpha, ay, q, x):
+    """Static loads on every tyre; an axle's two tyres give the same force [N] where they see
+    the same slip (each its own: a handed tyre's, a transient slip's; ``TyreModel.forces``)."""
     Nf, Nr = static_loads(q)
-    Fyf_tyre, Fyr_tyre = tyre.force(alpha_f, Nf, q), tyre.force(alpha_r, Nr, q)
-    return ca.vertcat(Nf, Nf, Nr, Nr), ca.vertcat(Fyf_tyre, Fyf_tyre, Fyr_tyre, Fyr_tyre)
+    Fz = (Nf, Nf, Nr, Nr)
+    return ca.vertcat(*Fz), ca.vertcat(*tyre.forces(alpha, Fz, q))
 
 
 def build(tyre: TyreModel) -> VehicleModel:

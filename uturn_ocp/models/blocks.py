@@ -14,6 +14,8 @@ G = 9.81
 
 WHEELS = ("fl", "fr", "rl", "rr")
 """Wheel suffixes: front-left, front-right, rear-left, rear-right."""
+SIDES = (1.0, -1.0, 1.0, -1.0)
+"""The side of each of the ``WHEELS``: +1 left, -1 right (a handed tyre's mirror image)."""
 
 
 def cg_distances(q):

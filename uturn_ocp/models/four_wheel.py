@@ -8,12 +8,11 @@ from .blocks import transferred_loads
 from .tyres import TyreModel
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
-    """Loads with the lateral transfer at a_y; each tyre's force at its own load [N]."""
+def wheel_forces(tyre: TyreModel, alpha, ay, q, x):
+    """Loads with the lateral transfer at a_y; each tyre's force at its own load and side
+    [N]."""
     Fz = transferred_loads(ay, q)
-    Fy = ca.vertcat(tyre.force(alpha_f, Fz[0], q), tyre.force(alpha_f, Fz[1], q),
-                    tyre.force(alpha_r, Fz[2], q), tyre.force(alpha_r, Fz[3], q))
-    return Fz, Fy
+    return Fz, ca.vertcat(*tyre.forces(alpha, Fz, q))
 
 
 def build(tyre: TyreModel) -> VehicleModel:

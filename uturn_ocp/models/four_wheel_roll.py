@@ -32,12 +32,10 @@ def loads(ay, x, q):
     return wheel_loads(*static_loads(q), *roll_load_transfer(x["phi"], x["phi_rate"], ay, q))
 
 
-def wheel_forces(tyre: TyreModel, alpha_f, alpha_r, ay, q, x):
-    """Loads through the suspension; each tyre's force at its own load and camber [N]."""
+def wheel_forces(tyre: TyreModel, alpha, ay, q, x):
+    """Loads through the suspension; each tyre's force at its own load, camber and side [N]."""
     Fz = loads(ay, x, q)
-    gamma = cambers(x["phi"], q)
-    alpha = (alpha_f, alpha_f, alpha_r, alpha_r)
-    return Fz, ca.vertcat(*[tyre.force(alpha[i], Fz[i], q, gamma[i]) for i in range(4)])
+    return Fz, ca.vertcat(*tyre.forces(alpha, Fz, q, cambers(x["phi"], q)))
 
 
 def rates(x, ay, q) -> dict:

@@ -24,7 +24,7 @@ import casadi as ca
 import numpy as np
 
 from .base import (CHASSIS_PARAMS, SLIP, STEER_PARAMS, TYRES, WHEEL_LOAD, PathLimit,
-                   VehicleModel, slip_rows)
+                   VehicleModel, relaxation_states, slip_rows, tyre_slips)
 from .blocks import (G, WHEELS, downforce, drag, free_speed_loads, slip_angles,
                      tyre_force_sums, wheel_shares)
 from .layout import Entry, Layout
@@ -163,10 +163,11 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict, gamma=(0.0,) * 4
     D_x = lambda D(F_z) combined by ``tyre.combined`` (``CombinedModel.forces``: the friction
     ellipse keeps F_y0 and has no residual, ``kappa`` empty, the ellipse a path limit; the
     combined-slip magic formula weights F_y0, and its residuals fix the slip ratios). Each
-    tyre's camber ``gamma`` [rad] (4,) enters its pure-slip force (``ForceLaw.force``)."""
-    Fy0 = [tyre.force(alpha[i], Fz[i], q, gamma[i]) for i in range(4)]
+    tyre's camber ``gamma`` [rad] (4,) enters its pure-slip force (``ForceLaw.force``), and
+    each its side where the tyre is handed (``TyreModel.force``)."""
+    Fy0 = tyre.forces(alpha, Fz, q, gamma)
     D_x = [q["mu_ratio"] * tyre.grip(Fz[i], q) for i in range(4)]
-    return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz)
+    return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz, tyre.sides())
 
 
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
@@ -193,7 +194,7 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     algebraics = ALGEBRAICS + SLIP_RATIOS if combined else ALGEBRAICS
     if combined:
         path_limits = tuple(lim for lim in path_limits if lim is not ELLIPSE)
-    layout = STATES + states
+    layout = STATES + states + relaxation_states(tyre)
     x, xs = layout.symbols("x")
     u, us = CONTROLS.symbols("u")
     z, zs = algebraics.symbols("z")
@@ -208,8 +209,9 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
         - wheel_shares(q["brake_front"]) * xs["F_brake"]
     slip_ratios = [zs[e.name] for e in SLIP_RATIOS] if combined else []
     gamma = cambers(xs, q) if cambers is not None else (0.0,) * 4
-    Fy, slip_residual = tyre_forces(tyre, [alpha_f, alpha_f, alpha_r, alpha_r], Fz, Fx,
-                                    slip_ratios, q, gamma)
+    kinematic = (alpha_f, alpha_f, alpha_r, alpha_r)
+    alpha = tyre_slips(tyre, kinematic, xs)
+    Fy, slip_residual = tyre_forces(tyre, alpha, Fz, Fx, slip_ratios, q, gamma)
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     FX, FY, Mz = body_forces(delta, beta, V, Fx, Fy, q)
     kappa = q["kappa"]
@@ -222,6 +224,8 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
                 "F_drive": us["F_drive_rate"], "F_brake": us["F_brake_rate"]}
     if states:
         per_time.update(rates(xs, ax, ay, q))
+    if tyre.relaxation is not None:
+        per_time.update(tyre.relaxation.rates(kinematic, alpha, V, beta, r, Fz, q))
     per_s, _ = spatial(per_time, V, course, n, kappa)
     xdot = layout.stack(per_s)
     lam = q["mu_ratio"]
@@ -230,7 +234,7 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     # transcription divides each algebraic equation by its variable's scale
     alg = ca.vertcat(ax - FX / m, ay - FY / m,
                      slip_residual * (q["kappa_peak"] / ref if combined else 1.0))
-    slip, slip_h, slip_scale = slip_rows(tyre, alpha_f, alpha_r, Fz, q)
+    slip, slip_h, slip_scale = slip_rows(tyre, alpha, Fz, q)
     path_limits = tuple(slip if lim is SLIP else lim for lim in path_limits)
     limits = {
         "slip": (slip_h, slip_scale),

@@ -69,7 +69,7 @@ def _forces(model: VehicleModel, v: dict, q: dict, R):
     D = ca.vertcat(*[tyre.grip(Fz[i], q) for i in range(4)])
     FX, FY, Mz = body_forces(delta, beta, V, Fx, Fy, q)
     return dict(Fz=Fz, Fx=Fx, Fy=Fy, D=D, FX=FX, FY=FY, Mz=Mz, residual=residual,
-                alpha=ca.vertcat(alpha_f, alpha_r))
+                alpha=(alpha_f, alpha_f, alpha_r, alpha_r))
 
 
 def _unknowns(model: VehicleModel) -> Layout:
@@ -108,7 +108,7 @@ def _solver(model: VehicleModel):
                        / (lam * mg / 4) ** 2, -np.inf, 0.0))
     else:  # F_x = G_xa F_x0(kappa) at every tyre; |kappa| <= kappa_peak by the bounds on w
         blocks.append(("slip_ratio", f["residual"] / (lam * mg / 4), 0.0, 0.0))
-    slip, slip_h, _ = slip_rows(model.tyre, f["alpha"][0], f["alpha"][1], f["Fz"], q)
+    slip, slip_h, _ = slip_rows(model.tyre, f["alpha"], f["Fz"], q)
     front = sum(part in ("front axle",) + TYRES[:2] for part in slip.parts)
     blocks += [("slip_front", slip_h[:front], -1.0, 1.0),
                ("slip_rear", slip_h[front:], -1.0, 1.0),

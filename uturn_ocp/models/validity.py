@@ -17,7 +17,7 @@ from typing import Any, Mapping
 from ..config.errors import ProblemError
 from ..config.schema import Problem
 from . import suspension
-from .tyres import COMBINED, TyreModel, check_parts
+from .tyres import COMBINED, TyreModel, check_parts, relaxation
 
 
 def check(problem: Problem, max_wheel_load: float, source: str = "<problem>",
@@ -30,6 +30,7 @@ def check(problem: Problem, max_wheel_load: float, source: str = "<problem>",
     changed = list(overrides or ())
     try:
         check_parts(problem)
+        relaxation.check(problem)
         _check_combined(problem)
         suspension.check(problem, changed)
         TyreModel.of(problem.tyre).grip_curve.check(problem, max_wheel_load, changed)

@@ -1,8 +1,10 @@
 """The constant-speed U-turn: from straight running at the origin to a course-angle change
 chi_f = psi + beta (180 deg by default) in minimum time, or on the narrowest road.
 
-Boundary conditions: every state 0 at t = 0; with a ``straight`` exit beta = r = delta = 0 at
-T (a ``free`` exit leaves them). Terminal constraint: psi(T) + beta(T) = chi_f. Objective
+Boundary conditions: every state 0 at t = 0; with a ``straight`` exit the car leaves running
+straight: beta = r = delta = 0 at T, and so is every state a model declares part of straight
+running (``Entry.straight``: the tyres' transient slips), so that no force is left to turn
+the car after T (a ``free`` exit leaves them). Terminal constraint: psi(T) + beta(T) = chi_f. Objective
 ``time``: T; ``width``: the road width W with 0 <= y <= W, plus WIDTH_TIME_WEIGHT T (W alone
 is flat in T). Both add RHO times the time-mean of the squared scaled steer rate, which picks
 one of the near-equal bang-bang optima. docs/model.md §8-9 states the equations.
@@ -98,6 +100,13 @@ class UTurnSection(_Frozen):
     )
 
 
+def straight_running(model: VehicleModel) -> dict:
+    """The straight exit's end state: every ``Entry.straight`` state at 0 (beta, r, delta, a
+    tyre's transient slip): with no slip left no tyre force turns the car after T. The roll
+    is left free: it moves load between tyres that, without slip, carry no side force."""
+    return {e.name: 0.0 for e in model.x if e.straight}
+
+
 @dataclass(frozen=True)
 class UTurn:
     """The U-turn's structure: what changes the shape of its NLP."""
@@ -132,7 +141,7 @@ class UTurn:
 
     def ocp(self, model: VehicleModel) -> Ocp:
         width = self.objective == "width"
-        final = {"beta": 0.0, "r": 0.0, "delta": 0.0} if self.exit == "straight" else {}
+        final = straight_running(model) if self.exit == "straight" else {}
 
         def terminal(x, g, q):
             return [((x["psi"] + x["beta"] - q["heading_change"]) / math.pi, 0, 0)]

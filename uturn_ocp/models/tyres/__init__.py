@@ -20,6 +20,7 @@ from ...config import schema
 from ...config.errors import ArgumentError
 from ...config.schema import Tyre
 from ...config.unions import tag_of
+from ..blocks import SIDES
 from ..layout import Layout
 from .base import CombinedModel, ForceLaw, GripCurve
 from .combined_magic_formula import (MagicFormulaCombined, combined_weights,
@@ -29,6 +30,7 @@ from .ellipse import FrictionEllipse
 from .linear_load_sensitivity import LinearLoadSensitivityCurve, linear_load_sensitivity
 from .magic_formula import MagicFormulaLaw, magic_formula
 from .mf61_law import TirCombinedModel, TirGripCurve, TirLateralLaw, check_parts
+from .relaxation import Relaxation
 from .table import ConcaveTable, TableCurve
 
 __all__ = ["GRIP_CURVES", "FORCE_LAWS", "COMBINED", "register", "unregister", "TyreModel",
@@ -99,19 +101,25 @@ class TyreModel:
     law: ForceLaw
     combined: CombinedModel
     """How longitudinal and lateral grip combine at free speed."""
+    relaxation: Relaxation | None = None
+    """The lag of each tyre's slip angle (``tyre.relaxation_length``; None: no lag): the
+    models then carry each tyre's transient slip angle as a state (``relaxation.STATES``)."""
 
     @classmethod
     def of(cls, tyre: Tyre) -> "TyreModel":
         """The structure of a validated ``tyre`` section."""
         return cls(GRIP_CURVES[tyre.grip.type].of(tyre.grip),
-                   FORCE_LAWS[tyre.law.type].of(tyre.law),
-                   COMBINED[tyre.combined.type].of(tyre.combined))
+                   FORCE_LAWS[tyre.law.type].of(tyre.law, tyre),
+                   COMBINED[tyre.combined.type].of(tyre.combined),
+                   Relaxation.of(tyre))
 
     @property
     def params(self) -> Layout:
-        """The grip curve's parameters, then the force law's (an entry both declare, the
-        file's coefficients of ``tyre.tir``, once)."""
-        return Layout(tuple(dict.fromkeys(self.grip_curve.params + self.law.params)))
+        """The grip curve's parameters, then the force law's, then the relaxation's (an entry
+        two declare, the file's coefficients of ``tyre.tir``, once)."""
+        relaxation = self.relaxation.params if self.relaxation is not None else ()
+        return Layout(tuple(dict.fromkeys(self.grip_curve.params + self.law.params
+                                          + relaxation)))
 
     @property
     def combined_params(self) -> Layout:
@@ -124,8 +132,28 @@ class TyreModel:
         """D(F_z) [N] given the parameter dict ``q`` (name -> symbol or float)."""
         return self.grip_curve.grip(Fz, q)
 
-    def force(self, alpha, Fz, q: dict, gamma=0.0):
-        """Lateral force F_y(alpha, F_z, gamma) of one tyre [N] (signs: ``ForceLaw.force``)."""
+    def forces(self, alpha, Fz, q: dict, gamma=(0.0,) * 4) -> list:
+        """F_y [N] of the four ``WHEELS`` at slip angles ``alpha``, loads ``Fz`` and cambers
+        ``gamma`` (each (4,)), each wheel on its side (:meth:`force`). A wheel given the very
+        same slip, load and camber objects as an earlier one (a bicycle's axle) shares its
+        expression where the tyre is not handed."""
+        alpha, Fz, gamma = ([v[i] for i in range(4)] for v in (alpha, Fz, gamma))
+        out = []
+        for i in range(4):
+            twin = None if self.handed else next(
+                (j for j in range(i)
+                 if alpha[j] is alpha[i] and Fz[j] is Fz[i] and gamma[j] is gamma[i]), None)
+            out.append(self.force(alpha[i], Fz[i], q, gamma[i], SIDES[i]) if twin is None
+                       else out[twin])
+        return out
+
+    def force(self, alpha, Fz, q: dict, gamma=0.0, side=1.0):
+        """Lateral force F_y(alpha, F_z, gamma) of one tyre [N] (signs: ``ForceLaw.force``) on
+        a wheel of side ``side`` (+1 left, -1 right, a number): the law's tyre is a left one,
+        and a right wheel's is its mirror image -F_y(-alpha, -gamma) (as MF-Tyre mirrors a
+        property file used on the other side) where the law is ``handed``."""
+        if side < 0 and self.handed:
+            return -self.law.force(-alpha, Fz, self.grip(Fz, q), q, -gamma)
         return self.law.force(alpha, Fz, self.grip(Fz, q), q, gamma)
 
     @property
@@ -133,10 +161,23 @@ class TyreModel:
         """Whether F_y is C2 in the slip and the load (``ForceLaw.twice_differentiable``)."""
         return self.law.twice_differentiable
 
-    def slip_limit(self, q: dict, Fz=None):
+    def slip_limit(self, q: dict, Fz=None, side=1.0):
         """Largest allowed |alpha| [rad]: the stable side of the curve (at load ``Fz`` [N]
-        where the law's limit depends on it: ``ForceLaw.load_dependent_slip``)."""
+        where the law's limit depends on it: ``ForceLaw.load_dependent_slip``), of the mirror
+        image on a right wheel (``side`` -1) where the law is ``handed``."""
+        if self.handed:
+            return self.law.slip_limit(q, Fz, side)
         return self.law.slip_limit(q, Fz)
+
+    @property
+    def handed(self) -> bool:
+        """Whether a right wheel's tyre differs from the left one (``ForceLaw.handed``)."""
+        return self.law.handed
+
+    def sides(self, n: int = 4):
+        """The side of each of the ``WHEELS`` (+1 left, -1 right) where the tyre is
+        ``handed``, else None (every wheel the same tyre)."""
+        return SIDES[:n] if self.handed else None
 
     @property
     def load_dependent_slip(self) -> bool:

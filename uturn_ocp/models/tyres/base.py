@@ -87,10 +87,16 @@ class ForceLaw(ABC):
     grows with load): the models then bound each tyre's |alpha| by the limit at its own load,
     one row per tyre (one per axle where an axle's two tyres carry the same load), else each
     axle's by one limit."""
+    handed: bool = False
+    """Whether the law's tyre differs from its mirror image (a ``.tir`` with ply-steer or
+    conicity terms): a right wheel's tyre is then the mirror image of the law's, which is a
+    left tyre (``TyreModel.force``), and its ``slip_limit`` takes the wheel's side. A law
+    that is odd in (alpha, gamma), as every formula law is, is its own mirror image."""
 
     @classmethod
-    def of(cls, section) -> "ForceLaw":
-        """The law's structure for a validated ``tyre.law`` section."""
+    def of(cls, section, tyre=None) -> "ForceLaw":
+        """The law's structure for a validated ``tyre.law`` section (``tyre``: the whole
+        ``tyre`` section, for a law whose structure depends on more of it)."""
         return cls()
 
     @property
@@ -111,7 +117,8 @@ class ForceLaw(ABC):
     def slip_limit(self, q: dict, Fz=None):
         """The largest allowed |alpha| [rad]: the stable side of the curve, at load ``Fz``
         [N] where the law's limit depends on it (``load_dependent_slip``; else ``Fz`` is
-        ignored and may be None)."""
+        ignored and may be None). A ``handed`` law's takes a third argument, the wheel's
+        side (+1 left, -1 right: the limit of the mirror image)."""
 
 
 class CombinedModel(ABC):
@@ -145,12 +152,15 @@ class CombinedModel(ABC):
         """Its parameters, each with its YAML source."""
 
     @abstractmethod
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None) -> tuple[Any, Any]:
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None,
+               sides=None) -> tuple[Any, Any]:
         """(F_y (n,), residual (n,) or (0,)) [N] of n tyres at slip angles ``alpha`` [rad],
         slip ratios ``kappa`` [-] (empty without ``slip_ratios``), asked longitudinal forces
         ``Fx`` [N], pure-slip lateral forces ``Fy0`` [N], longitudinal grips ``D_x`` [N] and
         loads ``Fz`` [N] (a model whose weights depend on the load reads them);
-        ``residual == 0`` fixes the slip ratios."""
+        ``residual == 0`` fixes the slip ratios. ``sides`` (n,), each tyre's side (+1 left,
+        -1 right), is given for a ``handed`` law's tyre (None: every tyre the law's own, a
+        left one); a model whose weights are even in alpha ignores it."""
 
     def start_slip_ratio(self, Fx, D_x, q: dict):
         """The slip ratio [-] (numpy) that gives ``Fx`` at grip ``D_x`` [N], for a start point

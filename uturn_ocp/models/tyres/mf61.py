@@ -282,20 +282,31 @@ def combined(alpha, kappa, Fz, gamma, p: Mapping, pressure=None):
     return Fx, Fy
 
 
+def _relaxation_length(K, Fz, p: Mapping, pressure, key: str, c: str):
+    """|K| / C [m], C the carcass stiffness ``key`` (1 + c1 dfz + c2 dfz^2)(1 + c3 dpi); NaN
+    where the file gives no ``key``."""
+    if key not in p:
+        return math.nan
+    m = _ops(Fz, p, pressure)
+    dfz, dpi, _ = normalised(_numeric(Fz), p, pressure)
+    C = (p[key] * (1 + p.get(c + "1", 0.0) * dfz + p.get(c + "2", 0.0) * dfz ** 2)
+         * (1 + p.get(c + "3", 0.0) * dpi))
+    return m.sqrt(K * K) / C
+
+
+def lateral_relaxation_length(Fz, p: Mapping, pressure=None):
+    """sigma_y [m] at zero slip and camber: the cornering stiffness over the lateral carcass
+    stiffness, |K_ya| / C_y (MF-Swift 6.1: C_y = LATERAL_STIFFNESS (1 + PCFY1 dfz + PCFY2
+    dfz^2)(1 + PCFY3 dpi)); NaN where the file gives no LATERAL_STIFFNESS."""
+    return _relaxation_length(cornering_stiffness(Fz, 0.0, p, pressure), Fz, p, pressure,
+                              "LATERAL_STIFFNESS", "PCFY")
+
+
 def relaxation_lengths(Fz, p: Mapping, pressure=None):
     """(sigma_x, sigma_y) [m] at zero slip and camber: the slip stiffness over the carcass
     stiffness, sigma = K / C (MF-Swift 6.1: C_x = LONGITUDINAL_STIFFNESS (1 + PCFX1 dfz +
-    PCFX2 dfz^2)(1 + PCFX3 dpi), C_y likewise with PCFY*); NaN where the file gives no
-    carcass stiffness."""
-    m = _ops(Fz, p, pressure)
-    dfz, dpi, _ = normalised(_numeric(Fz), p, pressure)
-    out = []
-    for K, key, c in ((slip_stiffness(Fz, p, pressure), "LONGITUDINAL_STIFFNESS", "PCFX"),
-                      (cornering_stiffness(Fz, 0.0, p, pressure), "LATERAL_STIFFNESS", "PCFY")):
-        if key not in p:
-            out.append(math.nan)
-            continue
-        C = (p[key] * (1 + p.get(c + "1", 0.0) * dfz + p.get(c + "2", 0.0) * dfz ** 2)
-             * (1 + p.get(c + "3", 0.0) * dpi))
-        out.append(m.sqrt(K * K) / C)
-    return tuple(out)
+    PCFX2 dfz^2)(1 + PCFX3 dpi), C_y likewise with PCFY*: :func:`lateral_relaxation_length`);
+    NaN where the file gives no carcass stiffness."""
+    return (_relaxation_length(slip_stiffness(Fz, p, pressure), Fz, p, pressure,
+                               "LONGITUDINAL_STIFFNESS", "PCFX"),
+            lateral_relaxation_length(Fz, p, pressure))

@@ -12,11 +12,13 @@ are the same (x forward, y left) but their slip angle and camber have the other 
 positive slip angle and a positive camber, top leaning left, give F_y > 0:
 ``ForceLaw.force``). So the models' tyre is F_y(alpha, gamma) = s F_file(-s alpha, -s gamma)
 with s = +1 for a file of a left tyre (TYRESIDE 'LEFT', the default) and s = -1 for a right
-one, whose mirror image the left tyre is. Every wheel of the planar models is given that left
-tyre; a right wheel's tyre is its mirror image, s F_file(s alpha, s gamma) with s = -1
-for a left file, which differs only through the file's asymmetric terms (ply-steer and
-conicity: PHY, PVY, PEY3, RHY, RVY); for a symmetric file, such as the bundled one, the two
-are the same function. F_x and kappa have the same sign in both.
+one, whose mirror image the left tyre is. A right wheel's tyre is the left tyre's mirror
+image, -F_y(-alpha, -gamma), as MF-Tyre mirrors a property file used on the other side: the
+file's formula with s times the wheel's side (+1 left, -1 right). It differs from the left
+tyre only through the file's asymmetric terms (:data:`ASYMMETRIC`: ply-steer and conicity);
+a file with all of them 0, such as the bundled one, is its own mirror image, and every wheel
+then takes the same expressions (the law is not ``handed``). F_x and kappa have the same sign
+on both sides.
 """
 from __future__ import annotations
 
@@ -52,6 +54,11 @@ LONGITUDINAL = (
 """The further coefficients of the longitudinal force and of combined slip."""
 SCALED = tuple(TirScaling.model_fields)
 """The scaling factors a problem may multiply (``tyre.scaling``)."""
+ASYMMETRIC = ("PHY1", "PHY2", "PVY1", "PVY2", "PEY3", "RHX1", "RBY3", "RHY1", "RHY2", "RVY1",
+              "RVY2")
+"""The coefficients by which a tyre differs from its mirror image (the shifts of F_y at zero
+slip and camber and of the combined-slip weights in alpha, E_y's asymmetry); every other
+term of the forces is even or odd in (alpha, gamma) as the mirror needs."""
 
 
 def coefficients(problem) -> dict[str, float]:
@@ -92,22 +99,32 @@ FILE_ENTRIES = _entries(LATERAL) + (
 combined model each declare them (``TyreModel`` keeps one of each)."""
 
 
+def handed(tir) -> bool:
+    """Whether the file's tyre differs from its mirror image: an :data:`ASYMMETRIC`
+    coefficient is not 0."""
+    p = cached_tir(tir).coefficients()
+    return any(p.get(name, 0.0) != 0.0 for name in ASYMMETRIC)
+
+
 def file_values(q: dict) -> dict:
     """The coefficients of ``q`` (``tir_<name>`` -> ``<name>``)."""
     return {k[4:]: v for k, v in q.items() if k.startswith("tir_")}
 
 
 def lateral_force(alpha, Fz, q: dict, gamma=0.0):
-    """F_y0 [N] in the models' signs: s F_file(-s alpha, -s gamma) (module docstring)."""
+    """F_y0 [N] of the left tyre in the models' signs: s F_file(-s alpha, -s gamma) (module
+    docstring)."""
     s = q["tir_side"]
     return s * mf61.lateral_pure(-s * alpha, Fz, -s * gamma, file_values(q), q["tir_pressure"])
 
 
-def peak_slip_angle(Fz, q: dict):
+def peak_slip_angle(Fz, q: dict, side=1.0):
     """The slip angle alpha > 0 [rad] of the peak F_y0 at zero camber on the models'
-    positive side, where C atan(...) = pi/2, per load: the file's alpha_y = -s tan(alpha) +
-    S_Hy branch, E_y with sgn(alpha_y) = -s (4.E24), alpha = atan(x / |B| + s S_Hy)."""
-    p, P, s = file_values(q), q["tir_pressure"], q["tir_side"]
+    positive side, where C atan(...) = pi/2, per load, of the left tyre (``side`` +1) or of
+    its mirror image, the right one (-1): the file's alpha_y = -s tan(alpha) + S_Hy branch,
+    E_y with sgn(alpha_y) = -s (4.E24), alpha = atan(x / |B| + s S_Hy), s the file's side
+    times ``side``."""
+    p, P, s = file_values(q), q["tir_pressure"], q["tir_side"] * side
     t = mf61.lateral_terms(0.0, Fz, 0.0, p, P)
     m = t["m"]
     dfz, _, _ = mf61.normalised(Fz, p, P)
@@ -187,13 +204,19 @@ class TirLaw(_Frozen):
 @dataclass(frozen=True)
 class TirLateralLaw(ForceLaw):
     """:func:`lateral_force`; the slip limit is the peak slip angle at each tyre's load
-    (:func:`peak_slip_angle`). Smooth (``mf61``'s smoothing), so C2."""
+    (:func:`peak_slip_angle`). Smooth (``mf61``'s smoothing), so C2. ``handed`` where the
+    file is not its own mirror image (:func:`handed`)."""
 
     name: ClassVar[str] = TIR_TYPE
     schema: ClassVar[type] = TirLaw
     twice_differentiable: ClassVar[bool] = True
     reaches_grip: ClassVar[bool] = True
     load_dependent_slip: ClassVar[bool] = True
+    handed: bool = False
+
+    @classmethod
+    def of(cls, section, tyre=None) -> "TirLateralLaw":
+        return cls(handed=tyre is not None and tyre.tir is not None and handed(tyre.tir))
 
     @property
     def params(self) -> tuple[Entry, ...]:
@@ -202,10 +225,10 @@ class TirLateralLaw(ForceLaw):
     def force(self, alpha, Fz, D, q: dict, gamma=0.0):
         return lateral_force(alpha, Fz, q, gamma)
 
-    def slip_limit(self, q: dict, Fz=None):
+    def slip_limit(self, q: dict, Fz=None, side=1.0):
         if Fz is None:
             Fz = q["tir_FNOMIN"] * q["tir_LFZO"]
-        return peak_slip_angle(Fz, q)
+        return peak_slip_angle(Fz, q, side)
 
 
 class TirCombined(_Frozen):
@@ -237,12 +260,14 @@ class TirCombinedModel(CombinedModel):
             Entry("kappa_peak", "-", "peak slip ratio at the nominal load (tyre.tir)",
                   source="tyre.tir", derive=kappa_peak),)
 
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None):
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None, sides=None):
         """F_y = G_yk(-s alpha) F_y0 + s S_Vyk(-s alpha) and the residual F_x - G_xa(-s alpha)
-        F_x0(kappa) of each tyre (models' signs; module docstring)."""
-        p, P, s = file_values(q), q["tir_pressure"], q["tir_side"]
+        F_x0(kappa) of each tyre, s the file's side times the tyre's (models' signs; module
+        docstring)."""
+        p, P = file_values(q), q["tir_pressure"]
         Fy, residual = [], []
         for i in range(len(Fy0)):
+            s = q["tir_side"] * (1.0 if sides is None else sides[i])
             a = -s * alpha[i]
             G_yk = mf61.weight_y(a, kappa[i], Fz[i], 0.0, p)
             G_xa = mf61.weight_x(a, kappa[i], Fz[i], 0.0, p)
