@@ -135,6 +135,13 @@ EXCLUSIVE = PathLimit("exclusive", "-", 1, -np.inf, EXCLUSIVE_TOL,
 V_MIN = 0.5
 """Smallest speed [m/s]: the spatial form divides by V."""
 SPEED = PathLimit("speed", "m/s", 1, V_MIN, np.inf, "V >= V_MIN (dt/ds = 1/(V cos))")
+STABLE_MARGIN = 0.05
+"""The least slope of a tyre's combined F_x(kappa) over its pure-slip stiffness [-]: short of
+the fold where the slope is 0 (there F_x = G_xa F_x0(kappa) has no solution for a slightly
+larger force, so an open-loop re-integration cannot follow the tyre)."""
+STABLE_SIDE = PathLimit("stable_side", "-", 4, STABLE_MARGIN, np.inf, "each tyre on the stable "
+                        "side of its combined F_x(kappa): dF_x/dkappa / K_x >= STABLE_MARGIN",
+                        TYRES)
 LIMITS = (SLIP, ELLIPSE, WHEEL_LOAD, POWER, EXCLUSIVE, SPEED)
 
 
@@ -170,6 +177,17 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict, gamma=(0.0,) * 4
     return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz, tyre.sides())
 
 
+def stable_side_rows(tyre: TyreModel, residual, kappa, Fz, q: dict, per=(1.0,) * 4):
+    """(dF_x/dkappa / K_x, 1) (4,): each tyre's slope of its combined F_x(kappa) at its slip
+    angle (``residual`` = F_x,asked - F_x(kappa) (4,), ``kappa`` the symbols it is
+    differentiated by, each ``per`` slip ratio), over its pure-slip stiffness K_x at its load
+    ``Fz``; at least STABLE_MARGIN keeps the tyre on the stable side of its combined curve,
+    short of the fold where F_x(kappa) peaks."""
+    slope = [-ca.jacobian(residual[i], kappa[i]) / per[i] for i in range(4)]
+    K = [tyre.combined.slip_stiffness(Fz[i], q) for i in range(4)]
+    return ca.vertcat(*[slope[i] / K[i] for i in range(4)]), ca.DM.ones(4, 1)
+
+
 def free_speed(name: str, tyre: TyreModel, lateral: bool,
                path_limits: tuple[PathLimit, ...] = LIMITS, states: Layout = Layout(),
                rates: Callable | None = None, params: Layout = Layout(),
@@ -194,6 +212,8 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     algebraics = ALGEBRAICS + SLIP_RATIOS if combined else ALGEBRAICS
     if combined:
         path_limits = tuple(lim for lim in path_limits if lim is not ELLIPSE)
+    if combined and tyre.combined.stable_side:
+        path_limits += (STABLE_SIDE,)
     layout = STATES + states + relaxation_states(tyre)
     x, xs = layout.symbols("x")
     u, us = CONTROLS.symbols("u")
@@ -245,6 +265,8 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
                       1.0),
         "speed": (V, 1.0),
     }
+    if STABLE_SIDE in path_limits:
+        limits["stable_side"] = stable_side_rows(tyre, slip_residual, slip_ratios, Fz, q)
     h = ca.vertcat(*[limits[lim.name][0] for lim in path_limits])
     h_scale = ca.vertcat(*[limits[lim.name][1] if lim is slip else
                            ca.repmat(limits[lim.name][1], lim.size, 1) for lim in path_limits])

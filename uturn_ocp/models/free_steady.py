@@ -23,7 +23,7 @@ import numpy as np
 
 from .base import TYRES, VehicleModel, slip_rows
 from .blocks import G, free_speed_loads, slip_angles, wheel_shares
-from .free_speed import SLIP_RATIOS, body_forces, tyre_forces
+from .free_speed import STABLE_MARGIN, SLIP_RATIOS, body_forces, stable_side_rows, tyre_forces
 from .layout import Entry, Layout
 
 UNKNOWNS = Layout.of(Entry("V", "m/s"), Entry("beta", "rad"), Entry("delta", "rad"),
@@ -108,6 +108,11 @@ def _solver(model: VehicleModel):
                        / (lam * mg / 4) ** 2, -np.inf, 0.0))
     else:  # F_x = G_xa F_x0(kappa) at every tyre; |kappa| <= kappa_peak by the bounds on w
         blocks.append(("slip_ratio", f["residual"] / (lam * mg / 4), 0.0, 0.0))
+        if model.tyre.combined.stable_side:  # and each on the stable side of its curve
+            index = [unknowns.index(e.name) for e in SLIP_RATIOS]
+            rows = stable_side_rows(model.tyre, f["residual"], [w[i] for i in index], f["Fz"],
+                                    q, [scale[e.name] for e in SLIP_RATIOS])[0]
+            blocks.append(("stable_side", rows, STABLE_MARGIN, np.inf))
     slip, slip_h, _ = slip_rows(model.tyre, f["alpha"], f["Fz"], q)
     front = sum(part in ("front axle",) + TYRES[:2] for part in slip.parts)
     blocks += [("slip_front", slip_h[:front], -1.0, 1.0),

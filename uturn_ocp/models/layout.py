@@ -43,10 +43,8 @@ class Entry:
     """States: a position or heading of the car, not a measure of its motion. A steady state
     leaves it free (it grows at a constant rate), a steady turn's unknowns are the others."""
     straight: bool = False
-    """States: 0 in straight running and, when not 0, turning the car by itself (the
-    sideslip, the yaw rate, the steer, a tyre's transient slip, whose force acts whatever the
-    chassis does): a straight exit requires it 0, so that the car leaves running straight. A
-    state that only moves load (the roll) is left free: with no slip it turns nothing."""
+    """States: one that straight running is, 0 there (the sideslip, the yaw rate, the steer):
+    a straight exit requires it 0 at the end, so that the car leaves running straight."""
     source: str | None = None
     """Parameters: the YAML key path of the value (``vehicle.mass``)."""
     derive: Callable[[Any], Any] | None = None

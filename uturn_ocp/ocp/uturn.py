@@ -2,12 +2,12 @@
 chi_f = psi + beta (180 deg by default) in minimum time, or on the narrowest road.
 
 Boundary conditions: every state 0 at t = 0; with a ``straight`` exit the car leaves running
-straight: beta = r = delta = 0 at T, and so is every state a model declares part of straight
-running (``Entry.straight``: the tyres' transient slips), so that no force is left to turn
-the car after T (a ``free`` exit leaves them). Terminal constraint: psi(T) + beta(T) = chi_f. Objective
-``time``: T; ``width``: the road width W with 0 <= y <= W, plus WIDTH_TIME_WEIGHT T (W alone
-is flat in T). Both add RHO times the time-mean of the squared scaled steer rate, which picks
-one of the near-equal bang-bang optima. docs/model.md §8-9 states the equations.
+straight, every state a model declares part of straight running 0 at T (``Entry.straight``:
+beta, r, delta); a ``free`` exit leaves them. A model's own states are free at T (the roll,
+a tyre's transient slip: docs/tyres.md). Terminal constraint: psi(T) + beta(T) = chi_f.
+Objective ``time``: T; ``width``: the road width W with 0 <= y <= W, plus WIDTH_TIME_WEIGHT T
+(W alone is flat in T). Both add RHO times the time-mean of the squared scaled steer rate,
+which picks one of the near-equal bang-bang optima. docs/model.md §8-9 states the equations.
 
 The start and the scales come from the model's steady-state circle (:func:`reference`).
 """
@@ -101,9 +101,10 @@ class UTurnSection(_Frozen):
 
 
 def straight_running(model: VehicleModel) -> dict:
-    """The straight exit's end state: every ``Entry.straight`` state at 0 (beta, r, delta, a
-    tyre's transient slip): with no slip left no tyre force turns the car after T. The roll
-    is left free: it moves load between tyres that, without slip, carry no side force."""
+    """The straight exit's end state: every ``Entry.straight`` state at 0 (beta, r, delta).
+    A model's own states are free: the roll moves load between tyres that carry no side force
+    without slip; a tyre's transient slip still deflected at T decays within sigma / u, and
+    requiring it 0 would ask the car to land with its force rates 0 too (docs/tyres.md)."""
     return {e.name: 0.0 for e in model.x if e.straight}
 
 

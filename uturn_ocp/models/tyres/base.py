@@ -135,6 +135,11 @@ class CombinedModel(ABC):
     friction ellipse bounds it as a path limit."""
     lateral_laws: ClassVar[tuple[str, ...] | None] = None
     """The lateral force laws (``ForceLaw.name``) it can combine with; None: any."""
+    stable_side: ClassVar[bool] = False
+    """Whether a path limit keeps each tyre on the stable side of its combined F_x(kappa) at
+    its own load and slip angle (dF_x/dkappa >= a margin times :meth:`slip_stiffness`:
+    ``free_speed.stable_side_rows``) within the box +-kappa_peak, rather than the box alone
+    bounding the slip ratios."""
 
     @classmethod
     def of(cls, section) -> "CombinedModel":
@@ -161,6 +166,11 @@ class CombinedModel(ABC):
         ``residual == 0`` fixes the slip ratios. ``sides`` (n,), each tyre's side (+1 left,
         -1 right), is given for a ``handed`` law's tyre (None: every tyre the law's own, a
         left one); a model whose weights are even in alpha ignores it."""
+
+    def slip_stiffness(self, Fz, q: dict):
+        """The pure-slip stiffness dF_x0/dkappa at zero slip [N] of a tyre at load ``Fz`` [N]
+        (``stable_side`` models: the scale of the stable-side rows)."""
+        raise NotImplementedError(f"the {self.name} combined model has no stable-side rows")
 
     def start_slip_ratio(self, Fx, D_x, q: dict):
         """The slip ratio [-] (numpy) that gives ``Fx`` at grip ``D_x`` [N], for a start point

@@ -238,27 +238,40 @@ class TirCombined(_Frozen):
     type: Literal["mf61"]
 
 
+BOX_LOAD = 1e-3
+"""The slip ratios' box is the pure-slip peak slip ratio at this fraction of FNOMIN [-], the
+largest of any load (the peak moves to smaller slip with load), so that each tyre's own
+bound, the stable side of its combined curve, lies within it."""
+
+
 def kappa_peak(problem) -> float:
-    """The peak slip ratio at the nominal load [-]: the slip ratios' bound and scale."""
+    """The slip ratios' box and scale [-]: the peak slip ratio at a vanishing load, the
+    largest of any load (each tyre's bound is the stable side of its combined curve at its
+    own load and slip angle, a path limit)."""
     p = coefficients(problem)
-    return float(mf61.peak_slip_ratio(p["FNOMIN"] * p["LFZO"], p, pressure(problem)))
+    return float(mf61.peak_slip_ratio(BOX_LOAD * p["FNOMIN"] * p["LFZO"], p, pressure(problem)))
 
 
 @dataclass(frozen=True)
 class TirCombinedModel(CombinedModel):
     """MF 6.1's combined slip on the file's longitudinal and combined coefficients (with the
-    lateral ones of the grip curve). |kappa| <= kappa_peak, the peak slip ratio at FNOMIN."""
+    lateral ones of the grip curve). Each tyre on the stable side of its combined F_x(kappa)
+    (``stable_side``), within the box +-kappa_peak."""
 
     name: ClassVar[str] = TIR_TYPE
     schema: ClassVar[type] = TirCombined
     slip_ratios: ClassVar[bool] = True
     lateral_laws: ClassVar[tuple[str, ...]] = (TIR_TYPE,)
+    stable_side: ClassVar[bool] = True
 
     @property
     def params(self) -> tuple[Entry, ...]:
         return FILE_ENTRIES + _entries(LONGITUDINAL) + (
-            Entry("kappa_peak", "-", "peak slip ratio at the nominal load (tyre.tir)",
-                  source="tyre.tir", derive=kappa_peak),)
+            Entry("kappa_peak", "-", "the slip ratios' box and scale: the peak slip ratio at "
+                  "a vanishing load (tyre.tir)", source="tyre.tir", derive=kappa_peak),)
+
+    def slip_stiffness(self, Fz, q: dict):
+        return mf61.slip_stiffness(Fz, file_values(q), q["tir_pressure"])
 
     def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None, sides=None):
         """F_y = G_yk(-s alpha) F_y0 + s S_Vyk(-s alpha) and the residual F_x - G_xa(-s alpha)
