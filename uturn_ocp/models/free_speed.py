@@ -135,7 +135,7 @@ EXCLUSIVE = PathLimit("exclusive", "-", 1, -np.inf, EXCLUSIVE_TOL,
 V_MIN = 0.5
 """Smallest speed [m/s]: the spatial form divides by V."""
 SPEED = PathLimit("speed", "m/s", 1, V_MIN, np.inf, "V >= V_MIN (dt/ds = 1/(V cos))")
-STABLE_MARGIN = 0.05
+STABLE_MARGIN = 0.01
 """The least slope of a tyre's combined F_x(kappa) over its pure-slip stiffness [-]: short of
 the fold where the slope is 0 (there F_x = G_xa F_x0(kappa) has no solution for a slightly
 larger force, so an open-loop re-integration cannot follow the tyre)."""
