@@ -3,6 +3,7 @@ the schema's rules, the signs, the load-dependent slip limit, camber in the forc
 contract, and the limit where MF 6.1 and the magic-formula law coincide."""
 from __future__ import annotations
 
+import json
 import math
 import shutil
 from pathlib import Path
@@ -12,6 +13,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
+from helpers import run_cli
 from uturn_ocp.config.tir import read_tir
 from uturn_ocp.models import base, build, tyres
 from uturn_ocp.models.tyres import mf61, mf61_law
@@ -224,3 +226,21 @@ def test_a_right_wheel_has_the_mirror_image_tyre(name):
     assert float(tyre.force(a, 900.0, q, 0.01, -1.0)) == pytest.approx(
         -float(tyre.force(-a, 900.0, q, -0.01)), rel=1e-13)
     assert not tyres.TyreModel.of(uo.load_problem(TIR_PROBLEM).tyre).handed
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["nvf_tir", "nvf_tir_hairpin"])
+def test_the_bundled_tir_problems_verify_for_both_models(name, capsys):
+    """The issue's end to end: ``solve problems/nvf_tir.yaml --verify`` (the U-turn) and
+    ``nvf_tir_hairpin.yaml --verify`` (free speed) run both models on the file's tyre and
+    pass the re-integration; the four-wheel car, losing grip to its load transfer, is the
+    slower."""
+    code, out, err = run_cli(["solve", PROBLEMS / f"{name}.yaml", "--verify", "--json"], capsys)
+    assert code == 0, err
+    results = json.loads(out)["results"]
+    assert set(results) == {"bicycle", "four_wheel"} or set(results) == {"bicycle_free",
+                                                                          "four_wheel_free"}
+    for r in results.values():
+        assert r["success"] and r["verification"]["passed"]
+    bicycle, four_wheel = (results[k] for k in sorted(results))
+    assert four_wheel["final_time"] > bicycle["final_time"]
