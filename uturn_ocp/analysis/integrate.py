@@ -69,7 +69,12 @@ def _interval_integrator(model: VehicleModel, grid: tuple, road_tau: tuple = ())
     polynomial through them, as the transcription does): one integrator serves any
     (non-uniform) mesh and any road.
     """
-    x, z, t = ca.SX.sym("x", model.x.size), ca.SX.sym("z", model.z.size), ca.SX.sym("t")
+    fast, slow = lagged(model)
+    x, t = ca.SX.sym("x", model.x.size), ca.SX.sym("t")
+    z_fast, z_slow = ca.SX.sym("zf", len(fast)), ca.SX.sym("z", len(slow))
+    parts = {**{i: z_fast[j] for j, i in enumerate(fast)},
+             **{i: z_slow[j] for j, i in enumerate(slow)}}
+    z = ca.vertcat(*[parts[i] for i in range(model.z.size)])
     nu, road = model.u.size, [e for e in model.p if e.road is not None]
     q = ca.SX.sym("q", nu + 1 + model.p.size + len(road) * len(road_tau))
     p = q[nu + 1:nu + 1 + model.p.size]
@@ -81,9 +86,31 @@ def _interval_integrator(model: VehicleModel, grid: tuple, road_tau: tuple = ())
         p = ca.vertcat(*[value[e.name] if e.road is not None else p[model.p.slice(e.name)]
                          for e in model.p])
     out = model.f(x=x, u=q[:nu], z=z, p=p)
-    dae = {"x": x, "z": z, "t": t, "p": q, "ode": q[nu] * out["xdot"], "alg": out["alg"]}
+    alg = out["alg"]
+    ode = ca.vertcat(out["xdot"], *[alg[i] / SLIP_RATIO_LAG for i in fast])
+    dae = {"x": ca.vertcat(x, z_fast), "z": z_slow, "t": t, "p": q, "ode": q[nu] * ode,
+           "alg": ca.vertcat(*[alg[i] for i in slow])}
     return ca.integrator("reintegrate", "idas", dae, 0.0, list(grid),
                          {"abstol": ABSTOL, "reltol": RELTOL, "max_num_steps": MAX_STEPS})
+
+
+SLIP_RATIO_LAG = 1e-4
+"""The slip ratios' time constant in the re-integration [s] (times lambda m g / 4 over
+kappa_peak and the tyre's slope dF_x/dkappa: some 14 microseconds at zero slip, 1.4 ms at the
+stable-side margin): a model whose slip ratios are algebraics (``traits["slip_ratios"]``) is
+re-integrated with each slip ratio as a state that follows its force balance,
+d(kappa)/dt = (F_x,asked - F_x(kappa)) kappa_peak / (lambda m g / 4) / SLIP_RATIO_LAG, a
+singular perturbation of the algebraic (the wheel's spin with a small inertia). Where the
+drive or brakes ask a tyre for more than its peak, its wheel then spins up or locks, and
+the re-integration goes on and shows it, where IDAS on the algebraic would stop at the fold
+of F_x(kappa)."""
+
+
+def lagged(model: VehicleModel) -> tuple[list[int], list[int]]:
+    """(the indices in z of the algebraics re-integrated as lagged states, the others)."""
+    names = model.traits.get("slip_ratios", ())
+    fast = [model.z.index(name) for name in names]
+    return fast, [i for i in range(model.z.size) if i not in fast]
 
 
 GRID_TOL = 1e-9
@@ -149,17 +176,29 @@ def simulate(model: VehicleModel, p: np.ndarray, t_mesh, controls: dict, x0: dic
     p = np.asarray(p, float)
     xk = model.x.pack(x0 or {}, default=0.0)
     uk = rates[0] if N else np.zeros(model.u.size)
+    fast, slow = lagged(model)
+    nx = model.x.size
+    zk = np.zeros(model.z.size)
+    if fast:  # the lagged algebraics start closed, as IDAS closes the others
+        p0 = _sample_parameters(model, p, road_tau, road_at, np.zeros(1, int), np.zeros(1))[0]
+        zk = model.solve_algebraic(zk, xk, uk, p0)
     t, X, U, Z, K = [t_mesh[0]], [xk], [uk], [np.zeros(model.z.size)], [-1]
-    zk, success, message = np.zeros(model.z.size), True, "integrated"
+    success, message = True, "integrated"
     for k, (t0, t1) in enumerate(zip(t_mesh[:-1], t_mesh[1:])):
         try:
-            step = F(x0=xk, z0=zk, p=np.r_[rates[k], t1 - t0, p, road_at[k]])
+            step = F(x0=np.r_[xk, zk[fast]], z0=zk[slow],
+                     p=np.r_[rates[k], t1 - t0, p, road_at[k]])
         except RuntimeError as exc:  # IDAS gave up (e.g. the car spins): a status
             success = False
             message = f"IDAS failed on interval {k} (t = {t0:.4f} s): " \
                 + (str(exc).strip().splitlines() or ["error"])[-1][:160]
             break
-        xs, zs = np.asarray(step["xf"]), np.asarray(step["zf"])
+        xa, zs = np.asarray(step["xf"]), np.asarray(step["zf"])
+        xs = xa[:nx]
+        if fast:
+            full = np.zeros((model.z.size, xa.shape[1]))
+            full[fast], full[slow] = xa[nx:], zs
+            zs = full
         t.extend(t0 + s * (t1 - t0))
         X.extend(xs.T)
         U.extend(np.repeat(rates[k][None, :], s.size, axis=0))

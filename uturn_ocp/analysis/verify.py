@@ -194,9 +194,10 @@ def _fold_hint(model: VehicleModel) -> str:
     """Why a model with slip ratios as algebraics is hard to re-integrate (or nothing)."""
     if not model.tyre.combined.slip_ratios or model.traits.get("speed") != "free":
         return ""
-    return ("; with the combined-slip magic formula a tyre at its longitudinal limit sits at "
-            "the fold of F_x(kappa), where the algebraic equation has no solution nearby "
-            "(docs/hairpin.md §7)")
+    return ("; with slip ratios (a combined-slip model) a tyre at its longitudinal limit sits "
+            "at the fold of F_x(kappa): the re-integration follows each slip ratio through a "
+            "fast lag, and a tyre asked for more than its combined peak spins up or locks "
+            "there, its slip ratio running away (docs/hairpin.md §7)")
 
 
 def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,

@@ -205,7 +205,8 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     tyre's), its wheel loads in ``loads(ax, ay, V, beta, x, q) -> Fz`` (4,) [N] (default:
     ``blocks.free_speed_loads``), its wheels' cambers in ``cambers(x, q)`` (4,) [rad]
     (default: none) and what the core may ask of it in ``traits`` (added to ``speed`` and
-    ``lateral``).
+    ``lateral``; ``slip_ratios``, the names of the slip-ratio algebraics, which the
+    re-integration lags: ``analysis.integrate.SLIP_RATIO_LAG``).
     """
     combined = tyre.combined.slip_ratios
     params = PARAMS + params + tyre.params + tyre.combined_params
@@ -276,7 +277,9 @@ def free_speed(name: str, tyre: TyreModel, lateral: bool,
     f = ca.Function(name, [x, u, z, p], [xdot, alg, h, h_scale, y],
                     ["x", "u", "z", "p"], ["xdot", "alg", "h", "h_scale", "y"])
     assert not f.has_free()
+    slip_names = tuple(e.name for e in SLIP_RATIOS) if combined else ()
     return VehicleModel(name, tyre, layout, CONTROLS, algebraics, params, OUTPUTS,
                         tuple(path_limits), f,
-                        traits={"speed": "free", "lateral": lateral, **(traits or {})})
+                        traits={"speed": "free", "lateral": lateral, "slip_ratios": slip_names,
+                                **(traits or {})})
 
