@@ -153,3 +153,18 @@ def test_the_lag_costs_time_in_proportion_to_its_length(problem_file, model, ove
     coarse, fine = _gaps(problem_file, model, overrides, (0.05, 0.0125))
     assert 0 < fine < coarse
     assert coarse / fine == pytest.approx(4.0, rel=0.15)
+
+
+def test_a_carcass_stiffness_that_vanishes_with_load_is_one_line(tmp_path):
+    """C_y = LATERAL_STIFFNESS (1 + PCFY1 dfz + ...) must stay positive at every load the car
+    can reach, or the file gives no relaxation length there."""
+    soft = tmp_path / "soft.tir"
+    text = TIR.read_text()
+    assert "PCFY1                    = 0\n" in text
+    soft.write_text(text.replace("PCFY1                    = 0\n",
+                                 "PCFY1                    = -0.6\n"))
+    with pytest.raises(uo.ProblemError) as err:
+        uo.load_problem(bundled("nvf_tir"), {"tyre.tir": str(soft),
+                                             "tyre.relaxation_length": "tir"})
+    assert "carcass stiffness C_y at every load" in str(err.value)
+    assert "\n" not in str(err.value)

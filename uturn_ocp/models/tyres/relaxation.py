@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import casadi as ca
+import numpy as np
 
 from ...config.errors import ProblemError
 from ...config.schema import RELAXATION_FROM_FILE as FROM_FILE
@@ -31,7 +32,7 @@ from ...config.tir import cached_tir
 from ..blocks import SIDES, WHEELS
 from ..layout import Entry, Layout
 from . import mf61
-from .mf61_law import FILE_ENTRIES, file_values
+from .mf61_law import FILE_ENTRIES, coefficients, file_values, pressure
 
 STATES = Layout.of(*(Entry(f"alpha_t_{w}", "rad", f"transient slip angle of the {w} tyre, the "
                            "slip its lateral force follows (relaxation)", nominal=0.05)
@@ -90,9 +91,13 @@ class Relaxation:
                 for i, w in enumerate(WHEELS)}
 
 
+CHECKED_LOADS = 4.0
+"""``'tir'``: the lengths are checked positive and finite up to this many times FNOMIN [-]."""
+
+
 def check(problem) -> None:
     """``'tir'`` needs the file, and in it the lateral carcass stiffness; the lengths then
-    positive up to the largest load the file covers."""
+    positive and finite from 1 % to ``CHECKED_LOADS`` times the nominal load."""
     tyre = problem.tyre
     if tyre.relaxation_length != FROM_FILE:
         return
@@ -100,9 +105,17 @@ def check(problem) -> None:
         raise ProblemError("tyre.relaxation_length", FROM_FILE,
                            "needs tyre.tir, the file whose carcass stiffness it reads (or "
                            "give a length in metres)")
-    coefficients = cached_tir(tyre.tir).coefficients()
-    if coefficients.get("LATERAL_STIFFNESS", 0.0) <= 0:
+    if cached_tir(tyre.tir).coefficients().get("LATERAL_STIFFNESS", 0.0) <= 0:
         raise ProblemError("tyre.relaxation_length", FROM_FILE,
                            f"needs a positive [STRUCTURAL] LATERAL_STIFFNESS in {tyre.tir}, "
                            "the lateral carcass stiffness C_y [N/m] (or give a length in "
                            "metres)")
+    p = coefficients(problem)
+    Fz = np.linspace(0.01, CHECKED_LOADS, 200) * p["FNOMIN"] * p["LFZO"]
+    sigma = np.asarray(mf61.lateral_relaxation_length(Fz, p, pressure(problem)), float)
+    bad = ~(np.isfinite(sigma) & (sigma > 0))
+    if bad.any():
+        raise ProblemError("tyre.relaxation_length", FROM_FILE,
+                           f"needs a positive lateral carcass stiffness C_y at every load; "
+                           f"{tyre.tir}'s LATERAL_STIFFNESS and PCFY1-3 give none at "
+                           f"{Fz[bad.argmax()]:.0f} N (or give a length in metres)")
