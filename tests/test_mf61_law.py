@@ -244,3 +244,41 @@ def test_the_bundled_tir_problems_verify_for_both_models(name, capsys):
         assert r["success"] and r["verification"]["passed"]
     bicycle, four_wheel = (results[k] for k in sorted(results))
     assert four_wheel["final_time"] > bicycle["final_time"]
+
+
+def test_the_stable_side_row_is_the_combined_curves_slope_over_the_slip_stiffness():
+    """With the file's combined slip each tyre's row is dF_x/dkappa of G_xa F_x0 at its slip
+    angle and load, over K_xk: 1 at zero slip, 0 at the pure peak without a slip angle; a
+    slip angle moves the combined peak to a larger slip ratio (G_xa grows with kappa), so
+    there the row is still positive at the pure peak. The path limit keeps it at least
+    STABLE_MARGIN."""
+    from uturn_ocp.models.free_speed import STABLE_MARGIN, STABLE_SIDE, stable_side_rows
+    problem = uo.load_problem(PROBLEMS / "nvf_tir_hairpin.yaml", {"tyre.combined.type": "mf61"})
+    tyre, q = _numeric(problem)
+    q = {**q, **tyre.combined_params.unpack(tyre.combined_params.values(problem))}
+    model = build("four_wheel_free", tyre)
+    assert STABLE_SIDE in model.path_limits and STABLE_SIDE.lower == STABLE_MARGIN
+    p = mf61_law.file_values(q)
+    kappa = ca.SX.sym("kappa", 4)
+    alpha, Fz = [0.0, 0.0, 0.12, 0.12], [900.0, 900.0, 1100.0, 1100.0]
+    a_sx, Fz_sx = [ca.SX(a) for a in alpha], [ca.SX(F) for F in Fz]  # as in a model
+    _, residual = tyre.combined.forces(a_sx, [kappa[i] for i in range(4)], [0.0] * 4,
+                                       [0.0] * 4, [0.0] * 4, q, Fz_sx)
+    f = ca.Function("rows", [kappa], [stable_side_rows(tyre, residual,
+                                                       [kappa[i] for i in range(4)], Fz_sx,
+                                                       q)[0]])
+
+    def rows(k):
+        return f([k] * 4).full().ravel()
+
+    P = q["tir_pressure"]
+    assert rows(0.0)[0] == pytest.approx(1.0, rel=1e-9)
+    peak = float(mf61.peak_slip_ratio(900.0, p, P))
+    h = 1e-6
+    for k in (0.02, 0.06, 0.9 * peak):
+        Fx = [float(mf61.weight_x(-alpha[2], kk, 1100.0, 0.0, p)
+                    * mf61.longitudinal_pure(kk, 1100.0, 0.0, p, P)) for kk in (k + h, k - h)]
+        slope = (Fx[0] - Fx[1]) / (2 * h) / float(mf61.slip_stiffness(1100.0, p, P))
+        assert rows(k)[2] == pytest.approx(slope, rel=1e-6)
+    pure, combined = rows(peak)[0], rows(peak)[2]
+    assert abs(pure) < 1e-6 and combined > STABLE_MARGIN  # short of the combined peak
