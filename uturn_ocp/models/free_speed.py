@@ -174,7 +174,7 @@ def tyre_forces(tyre: TyreModel, alpha, Fz, Fx, kappa, q: dict, gamma=(0.0,) * 4
     each its side where the tyre is handed (``TyreModel.force``)."""
     Fy0 = tyre.forces(alpha, Fz, q, gamma)
     D_x = [q["mu_ratio"] * tyre.grip(Fz[i], q) for i in range(4)]
-    return tyre.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz, tyre.sides())
+    return tyre.combined_forces(alpha, kappa, Fx, Fy0, D_x, q, Fz)
 
 
 def stable_side_rows(tyre: TyreModel, residual, kappa, Fz, q: dict, per=(1.0,) * 4):

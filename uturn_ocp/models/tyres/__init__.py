@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import casadi as ca
+
 from ...config import schema
 from ...config.errors import ArgumentError
 from ...config.schema import Tyre
@@ -174,10 +176,16 @@ class TyreModel:
         """Whether a right wheel's tyre differs from the left one (``ForceLaw.handed``)."""
         return self.law.handed
 
-    def sides(self, n: int = 4):
-        """The side of each of the ``WHEELS`` (+1 left, -1 right) where the tyre is
-        ``handed``, else None (every wheel the same tyre)."""
-        return SIDES[:n] if self.handed else None
+    def combined_forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz):
+        """(F_y, residual) of the four ``WHEELS`` combined by ``combined``
+        (``CombinedModel.forces``), each on its side: where the tyre is handed a right wheel's
+        is the mirror image, F_y(alpha, kappa) = -F_y,left(-alpha, kappa) from its own
+        (mirrored) pure-slip force, its F_x the left one's at -alpha."""
+        if not self.handed:
+            return self.combined.forces(alpha, kappa, Fx, Fy0, D_x, q, Fz)
+        mirror = [SIDES[i] * alpha[i] for i in range(4)], [SIDES[i] * Fy0[i] for i in range(4)]
+        Fy, residual = self.combined.forces(mirror[0], kappa, Fx, mirror[1], D_x, q, Fz)
+        return ca.vertcat(*[SIDES[i] * Fy[i] for i in range(4)]), residual
 
     @property
     def load_dependent_slip(self) -> bool:

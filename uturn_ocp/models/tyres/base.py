@@ -157,15 +157,13 @@ class CombinedModel(ABC):
         """Its parameters, each with its YAML source."""
 
     @abstractmethod
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None,
-               sides=None) -> tuple[Any, Any]:
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None) -> tuple[Any, Any]:
         """(F_y (n,), residual (n,) or (0,)) [N] of n tyres at slip angles ``alpha`` [rad],
         slip ratios ``kappa`` [-] (empty without ``slip_ratios``), asked longitudinal forces
         ``Fx`` [N], pure-slip lateral forces ``Fy0`` [N], longitudinal grips ``D_x`` [N] and
         loads ``Fz`` [N] (a model whose weights depend on the load reads them);
-        ``residual == 0`` fixes the slip ratios. ``sides`` (n,), each tyre's side (+1 left,
-        -1 right), is given for a ``handed`` law's tyre (None: every tyre the law's own, a
-        left one); a model whose weights are even in alpha ignores it."""
+        ``residual == 0`` fixes the slip ratios. Every tyre is the law's own, a left one
+        (``TyreModel.combined_forces`` mirrors a handed law's for the right wheels)."""
 
     def slip_stiffness(self, Fz, q: dict):
         """The pure-slip stiffness dF_x0/dkappa at zero slip [N] of a tyre at load ``Fz`` [N]

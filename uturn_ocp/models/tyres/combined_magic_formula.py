@@ -96,7 +96,7 @@ class MagicFormulaCombined(CombinedModel):
             Entry("rby2", "-", "G_yk: r_By2", source="tyre.combined.rby2"),
             Entry("rcy1", "-", "G_yk: r_Cy1", source="tyre.combined.rcy1"))
 
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None, sides=None):
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None):
         """F_y = G_yk F_y0 and the residual F_x - G_xa F_x0(kappa) of each tyre."""
         Fy, residual = [], []
         for i in range(len(Fy0)):

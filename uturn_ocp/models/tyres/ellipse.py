@@ -32,5 +32,5 @@ class FrictionEllipse(CombinedModel):
     def params(self) -> tuple[Entry, ...]:
         return ()
 
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None, sides=None):
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None):
         return ca.vertcat(*Fy0), ca.SX(0, 1)

@@ -273,14 +273,12 @@ class TirCombinedModel(CombinedModel):
     def slip_stiffness(self, Fz, q: dict):
         return mf61.slip_stiffness(Fz, file_values(q), q["tir_pressure"])
 
-    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None, sides=None):
+    def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None):
         """F_y = G_yk(-s alpha) F_y0 + s S_Vyk(-s alpha) and the residual F_x - G_xa(-s alpha)
-        F_x0(kappa) of each tyre, s the file's side times the tyre's (models' signs; module
-        docstring)."""
-        p, P = file_values(q), q["tir_pressure"]
+        F_x0(kappa) of each tyre (models' signs; module docstring)."""
+        p, P, s = file_values(q), q["tir_pressure"], q["tir_side"]
         Fy, residual = [], []
         for i in range(len(Fy0)):
-            s = q["tir_side"] * (1.0 if sides is None else sides[i])
             a = -s * alpha[i]
             G_yk = mf61.weight_y(a, kappa[i], Fz[i], 0.0, p)
             G_xa = mf61.weight_x(a, kappa[i], Fz[i], 0.0, p)
