@@ -4,6 +4,7 @@ errors name arguments, never command-line flags."""
 from __future__ import annotations
 
 import ast
+import functools
 import json
 from dataclasses import replace
 from pathlib import Path
@@ -32,6 +33,7 @@ LAYERS = ["version", "config", "output", "models", "ocp", "transcription", "solv
 """Bottom to top: a module may import from its own layer and those below, never above."""
 
 
+@functools.cache
 def _modules() -> dict[str, Path]:
     out = {}
     for path in PACKAGE.rglob("*.py"):
@@ -40,12 +42,19 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _imports(name: str, path: Path) -> set[str]:
+@functools.cache
+def _nodes(path: Path) -> tuple[ast.AST, ...]:
+    """Every node of the module at ``path`` (parsed once for all the tests here)."""
+    return tuple(ast.walk(ast.parse(path.read_text())))
+
+
+@functools.cache
+def _imports(name: str, path: Path) -> frozenset[str]:
     """Package-internal modules imported anywhere in ``path`` (lazy imports included)."""
     modules = _modules()
     found = set()
     package = name.split(".")[:-1] if path.name != "__init__.py" else name.split(".")[:-1]
-    for node in ast.walk(ast.parse(path.read_text())):
+    for node in _nodes(path):
         targets = []
         if isinstance(node, ast.ImportFrom):
             if node.level:
@@ -64,7 +73,7 @@ def _imports(name: str, path: Path) -> set[str]:
                 t = t.rpartition(".")[0]
             if t and t != name:
                 found.add(t)
-    return found
+    return frozenset(found)
 
 
 def _layer(module: str) -> int:
@@ -119,7 +128,7 @@ def test_library_errors_name_arguments_not_flags():
     for name, path in _modules().items():
         if name in ("cli", "__main__"):
             continue
-        for node in ast.walk(ast.parse(path.read_text())):
+        for node in _nodes(path):
             if isinstance(node, ast.Raise):
                 for c in ast.walk(node):
                     if isinstance(c, ast.Constant) and isinstance(c.value, str) \
@@ -516,7 +525,7 @@ def test_no_module_imports_the_package_root():
         if path == root / "__init__.py":
             continue
         package = path.parent  # the package a relative import starts from
-        for node in ast.walk(ast.parse(path.read_text())):
+        for node in _nodes(path):
             if isinstance(node, ast.Import):
                 offences += [f"{path.relative_to(root)}:{node.lineno}" for a in node.names
                              if a.name == "uturn_ocp"]
@@ -660,7 +669,7 @@ def test_no_module_branches_on_a_tyre_type_name():
     for name, path in _modules().items():
         if name.startswith(("models.tyres", "config")):
             continue
-        for node in ast.walk(ast.parse(path.read_text())):
+        for node in _nodes(path):
             if isinstance(node, ast.Compare) and any(
                     isinstance(c, ast.Constant) and c.value in kinds
                     for side in (node.left, *node.comparators) for c in ast.walk(side)):

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import uturn_ocp as uo
+from uturn_ocp.analysis.results import result_of
 from uturn_ocp.models import WHEELS
 from uturn_ocp.solve import nlp
 
@@ -51,8 +52,8 @@ def test_four_wheel_reproduces_bicycle_without_load_transfer_effect(limit):
 
 
 @pytest.mark.parametrize("model", ["bicycle", "four_wheel"])
-def test_solution_meets_boundary_conditions_and_limits(nvf_results, model):
-    r = nvf_results[model]
+def test_solution_meets_boundary_conditions_and_limits(nvf_uturn, model):
+    r = result_of(nvf_uturn[model])
     t = r.trajectory
     v = NVF.vehicle
     for key in ("x", "y", "psi", "beta", "r", "delta"):

@@ -12,6 +12,7 @@ import pytest
 from matplotlib.colors import to_rgba
 
 import uturn_ocp as uo
+from uturn_ocp.analysis.results import result_of
 from uturn_ocp.models import WHEELS, registry
 from uturn_ocp.report import plots
 
@@ -20,9 +21,9 @@ FILES = ("trajectory.png", "steering.png", "course_angle.png", "wheel_loads.png"
 
 
 @pytest.fixture(scope="module")
-def results():
-    res = uo.solve_models(uo.override(uo.load_problem(), {"transcription.intervals": 20}))
-    assert all(r.success and r.trajectory for r in res.values()), res
+def results(nvf_uturn):
+    res = {model: result_of(solution) for model, solution in nvf_uturn.items()}
+    assert all(r.trajectory for r in res.values()), res
     return res
 
 

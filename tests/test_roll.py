@@ -155,6 +155,7 @@ def test_a_stiff_suspension_turns_as_the_quasi_static_model(problem):
     assert rolling.effective_radius == pytest.approx(rigid.effective_radius, rel=5e-4)
 
 
+@pytest.mark.slow
 def test_a_rolling_model_gets_the_load_transfer_figure(problem, tmp_path):
     """With the roll model among the results, load_transfer.png is written (roll angle, the
     transfers, the elastic parts); without it, not."""

@@ -25,8 +25,8 @@ def nvf():
 
 
 @pytest.fixture(scope="module")
-def nvf_sensitivities(nvf):
-    return {model: derivatives_of(nvf, model)[1] for model in ("bicycle", "four_wheel")}
+def nvf_sensitivities(nvf_uturn):
+    return {model: sensitivity.of(solution) for model, solution in nvf_uturn.items()}
 
 
 def test_the_bicycle_does_not_see_cg_height_tracks_or_split(nvf_sensitivities):
@@ -82,10 +82,10 @@ def test_derivatives_match_finite_differences_of_full_solves(nvf, model):
         "vehicle.cg_height"))
 
 
-def test_the_envelope_check_holds_and_elasticities_are_consistent(nvf):
+def test_the_envelope_check_holds_and_elasticities_are_consistent(nvf_sensitivities):
     """dJ/dP from the KKT solve equals dL/dP (envelope theorem); an elasticity is
     d y/d p times p / y; W = 2 R_eff."""
-    _, s = derivatives_of(nvf, "four_wheel")
+    s = nvf_sensitivities["four_wheel"]
     assert s.checks["envelope_residual"] < 1e-4
     assert s.checks["kkt_residual"] < 1e-9
     d = s.entries["vehicle.mass"]
@@ -137,11 +137,13 @@ def test_rows_held_inside_the_relaxed_bounds_are_not_taken_as_exact_equalities()
             assert abs(kkt - fd[i]) <= 1e-4 * abs(fd[i]), (key, out, kkt, fd[i])
 
 
-def test_an_unsolvable_compliant_form_falls_back_to_exact_equalities(nvf, monkeypatch):
+def test_an_unsolvable_compliant_form_falls_back_to_exact_equalities(nvf_uturn,
+                                                                      nvf_sensitivities,
+                                                                      monkeypatch):
     """Where the active rows' barrier form cannot be solved (here made singular on purpose),
     they are taken as exact equalities, the checks and the note say so, and on NVF (whose
     active rows are far from weak) the derivatives are those of the compliant form."""
-    solution, s = derivatives_of(nvf, "bicycle")
+    solution, s = nvf_uturn["bicycle"], nvf_sensitivities["bicycle"]
     assert s.checks["active_rows"] == "compliant"
     exact = kkt._compliance
     monkeypatch.setattr(kkt, "_compliance", lambda sigma, fixed: np.where(
