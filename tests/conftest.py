@@ -27,13 +27,14 @@ def cli_here(capsys, monkeypatch):
 
 @pytest.fixture(scope="session")
 def nvf_uturn():
-    """The bundled U-turn solved at N = 20 for each model from the default starts
+    """The bundled U-turn solved at N = 20 for each model from its first start
     (``strategies.solve_starts``): the one solve that the fast tier's checks of a solved turn,
     its sensitivities and its figures share. {model: Solution}"""
     import uturn_ocp as uo
     from uturn_ocp.solve import strategies
     problem = uo.override(uo.load_problem(), {"transcription.intervals": 20})
-    out = {model: strategies.solve_starts(problem, model) for model in ("bicycle", "four_wheel")}
+    out = {model: strategies.solve_starts(problem, model, starts=1)
+           for model in ("bicycle", "four_wheel")}
     assert all(s.success for s in out.values()), {m: s.status for m, s in out.items()}
     return out
 

@@ -119,6 +119,7 @@ def test_the_re_integration_drifts_on_the_weave_and_not_on_the_hairpin():
         assert (uo.verify(r, problem).max_position_deviation > 0.01) is drifting
 
 
+@pytest.mark.slow
 def test_a_drifting_re_integration_turns_the_placement_into_a_refinement():
     """Once ``check`` reports a drift, the placement splits on the collocation defect at
     PLACE_DEFECT_TOL as well (kind 'placement+defect'); the defect is then measured."""

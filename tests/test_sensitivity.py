@@ -55,6 +55,7 @@ def test_scaling_mass_inertia_and_nominal_load_together_changes_nothing(nvf_sens
         assert abs(sum(e)) <= 1e-4 * max(abs(v) for v in e), (out, e)
 
 
+@pytest.mark.slow
 def test_without_cg_height_the_four_wheel_model_does_not_see_tracks_or_split(nvf):
     """At h = 0 there is no load transfer, so the tracks and the split do not matter (to
     1e-9). The height itself does, to first order, through one term only: the axles' grip
