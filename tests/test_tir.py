@@ -139,12 +139,19 @@ def test_an_error_names_the_file_key_line_value_and_what_is_allowed():
                                " got 'two'")
 
 
-def test_tyre_command_prints_the_summary_and_draws_the_curves(tmp_path, cli_here):
+@pytest.mark.slow
+def test_tyre_command_draws_the_curves(tmp_path, cli_here):
     out = tmp_path / "fs.png"
     proc = cli_here("tyre", FS, "--plot", out)
     assert proc.returncode == 0, proc.stderr
-    assert "mu_y = 1.600" in proc.stdout and "K_ya = -30991 N/rad" in proc.stdout
+    assert "mu_y = 1.600" in proc.stdout
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_tyre_command_prints_the_summary(cli_here):
+    proc = cli_here("tyre", FS)
+    assert proc.returncode == 0, proc.stderr
+    assert "mu_y = 1.600" in proc.stdout and "K_ya = -30991 N/rad" in proc.stdout
     proc = cli_here("tyre", FS, "--json")
     data = json.loads(proc.stdout)
     assert data["model"] == "MF 6.1" and data["mu_y"] == pytest.approx(1.6)
