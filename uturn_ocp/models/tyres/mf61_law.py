@@ -275,7 +275,8 @@ class TirCombinedModel(CombinedModel):
 
     def forces(self, alpha, kappa, Fx, Fy0, D_x, q: dict, Fz=None):
         """F_y = G_yk(-s alpha) F_y0 + s S_Vyk(-s alpha) and the residual F_x - G_xa(-s alpha)
-        F_x0(kappa) of each tyre (models' signs; module docstring)."""
+        F_x0(kappa) of each tyre, s the file's side (``tir_side``; models' signs: module
+        docstring)."""
         p, P, s = file_values(q), q["tir_pressure"], q["tir_side"]
         Fy, residual = [], []
         for i in range(len(Fy0)):
