@@ -91,12 +91,13 @@ def test_placement_is_a_manoeuvre_default_and_a_setting():
 
 @pytest.mark.slow
 def test_placing_a_coarse_mesh_brings_the_optimum_no_further_from_the_converged_one():
-    """The placed mesh is the coarse mesh with the intervals that needed it split: its final
-    time is at least as close to a fine mesh's as the coarse mesh's is."""
+    """A mesh placed by splits alone is the coarse mesh with the intervals that needed it
+    split: its final time is at least as close to a fine mesh's as the coarse mesh's is."""
     coarse = uo.override(HAIRPIN, {"transcription.place": False})
     model = "bicycle_free"
     first = uo.solve_models(coarse, [model], intervals=30)[model]
-    placed = uo.solve_models(HAIRPIN, [model], intervals=30)[model]
+    splitting = uo.override(HAIRPIN, {"transcription.place_splits": refinement.PLACE_STEPS})
+    placed = uo.solve_models(splitting, [model], intervals=30)[model]
     fine = uo.solve_models(coarse, [model], intervals=160)[model]
     assert placed.intervals > first.intervals
     assert abs(placed.final_time - fine.final_time) <= abs(first.final_time - fine.final_time)
@@ -149,3 +150,53 @@ def test_the_combined_slip_fold_is_a_failed_check_not_a_crash():
     assert r.refinement["kind"] == "placement"
     check = uo.verify(r, problem)
     assert check.status == "failed" and "fold" in check.reason
+
+
+def test_the_tightened_bounds_are_the_path_limits_of_their_interval_and_no_other_rows():
+    """Transcription.limit_rows finds the model's h rows (their bounds are the limits'); a
+    backoff moves each finite bound of those rows in its interval inwards, at every
+    collocation point, leaves the relaxed drive/brake exclusion and every other row alone,
+    and refuses a wrong shape, a negative value or a limit it would close."""
+    tr = nlp.transcription(HAIRPIN, "four_wheel_free", 4)
+    rows = tr.limit_rows()
+    lo, hi = tr.model.h_bounds
+    assert rows.shape == (4, tr.method.degree, lo.size)
+    np.testing.assert_array_equal(tr.lbg[rows], np.broadcast_to(lo, rows.shape))
+    np.testing.assert_array_equal(tr.ubg[rows], np.broadcast_to(hi, rows.shape))
+    backoff = np.array([0.0, 0.02, 0.0, 0.0])
+    lbg, ubg = tr.bounds(backoff)
+    moved = np.flatnonzero((lbg != tr.lbg) | (ubg != tr.ubg))
+    relaxed = np.array([lim.relaxation for lim in tr.model.path_limits
+                        for _ in range(lim.size)])
+    finite = np.isfinite(lo) | np.isfinite(hi)
+    assert set(moved) == set(rows[1][:, finite & ~relaxed].ravel())
+    np.testing.assert_allclose(ubg[rows[1]][:, np.isfinite(hi) & ~relaxed],
+                               np.broadcast_to(hi - 0.02, rows[1].shape)[:, np.isfinite(hi)
+                                                                          & ~relaxed])
+    np.testing.assert_allclose(lbg[rows[1]][:, np.isfinite(lo)],
+                               np.broadcast_to(lo + 0.02, rows[1].shape)[:, np.isfinite(lo)])
+    assert relaxed.any() and tr.bounds(None)[0] is tr.lbg and tr.bounds(np.zeros(4))[1] is tr.ubg
+    for bad in (np.zeros(3), -backoff, np.full(4, 1.5)):  # shape, sign, closes the slip limit
+        with pytest.raises(ValueError):
+            tr.bounds(bad)
+
+
+@pytest.mark.slow
+def test_a_hold_keeps_the_limits_between_the_points_at_a_small_and_safe_cost():
+    """The four-wheel hairpin's first solve exceeds the friction ellipse between the points
+    and fails --verify; the default placement holds the limits on the same mesh (one warm
+    re-solve with the limits tightened where they were exceeded), and the held answer
+    verifies. A tightened limit can only lengthen the optimal time, and it costs little:
+    T rises by less than 0.1 %, far less than the mesh error of the first N = 40."""
+    model = "four_wheel_free"
+    first = uo.solve_models(uo.override(HAIRPIN, {"transcription.place": False}),
+                            [model])[model]
+    held = uo.solve_models(HAIRPIN, [model])[model]
+    assert not uo.verify(first, HAIRPIN).passed
+    info = held.refinement
+    assert [st["how"] for st in info["steps"]][:2] == ["first", "hold"]
+    assert {st["intervals"] for st in info["steps"]} == {first.intervals}
+    assert info["converged"] and info["held"]["intervals"] > 0
+    assert 0 < info["held"]["max_backoff"] <= refinement.HOLD_MAX
+    assert uo.verify(held, HAIRPIN).passed
+    assert first.final_time < held.final_time < 1.001 * first.final_time

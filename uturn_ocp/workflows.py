@@ -138,7 +138,8 @@ def _solve_model(problem: Problem, model: str, starts: int, intervals: int | Non
         solution = refinement.refine(problem, model, first=solution, starts=starts)
     elif places_mesh(problem) and solution.success:
         solution = refinement.place(problem, model, first=solution, starts=starts,
-                                    check=lambda s: mesh_check(result_of(s), problem))
+                                    check=lambda s: mesh_check(result_of(s), problem),
+                                    splits=problem.transcription.place_splits)
     result = result_of(solution)
     if sensitivities:
         result.sensitivities = sensitivity.of(solution)

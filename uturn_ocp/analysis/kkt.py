@@ -53,14 +53,17 @@ class _Point:
     False: as exact equalities (the fallback where that system is not solvable)."""
 
     @classmethod
-    def at(cls, tr, w, P, lam_g, lam_x, solver_functions: dict) -> "_Point":
+    def at(cls, tr, w, P, lam_g, lam_x, solver_functions: dict,
+           bounds: tuple | None = None) -> "_Point":
         """The KKT pieces at (w, P, lam): the Hessian and the Jacobian from the solver's own
         Functions where ``solver_functions`` has them (``solve.nlp.derivative_functions``:
-        nothing to build), else from ``tr.kkt_functions``."""
+        nothing to build), else from ``tr.kkt_functions``; ``bounds``: the (lbg, ubg) the
+        point was solved with (``Solution.bounds``; None: the NLP's own)."""
         H, J, g = _derivatives(tr, w, P, lam_g, solver_functions)
-        equality = tr.lbg == tr.ubg
-        bound = np.where(lam_g >= 0, tr.ubg, tr.lbg)
-        slack_g = (np.where(lam_g >= 0, tr.ubg - g, g - tr.lbg)
+        lbg, ubg = (tr.lbg, tr.ubg) if bounds is None else bounds
+        equality = lbg == ubg
+        bound = np.where(lam_g >= 0, ubg, lbg)
+        slack_g = (np.where(lam_g >= 0, ubg - g, g - lbg)
                    + BOUND_RELAX * np.maximum(1.0, np.abs(bound)))
         slack_x = np.where(lam_x >= 0, tr.ubw - w, w - tr.lbw)
         return cls(H=H, J=J,
@@ -235,7 +238,7 @@ def parameter_derivatives(solution: Solution, functionals: dict) -> dict:
     tr, w, P = solution.transcription, solution.w, solution.P
     F = tr.kkt_functions
     point = _Point.at(tr, w, P, solution.lam_g, solution.lam_x, nlp.derivative_functions(
-        Structure.of(solution.problem, solution.model, tr.intervals)))
+        Structure.of(solution.problem, solution.model, tr.intervals)), solution.bounds)
     grads = [tr.functional_gradient(weights, w, P) for weights in functionals.values()]
     df_w, df_P = (np.asarray(a).ravel() for a in F["grad_f"](w, P))
     rhs = np.column_stack([g for g, _ in grads] + [df_w])

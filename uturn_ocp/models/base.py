@@ -81,6 +81,10 @@ class PathLimit:
     description: str
     parts: tuple = ()
     """What each of the ``size`` entries is (empty: one entry, or not worth naming)."""
+    relaxation: bool = False
+    """The bound relaxes an exact condition (the drive/brake exclusion's complementarity)
+    rather than limiting the car: the mesh placement never tightens it
+    (``Transcription.bounds``)."""
 
 
 TYRES = tuple(f"{w} tyre" for w in WHEELS)

@@ -131,7 +131,8 @@ POWER = PathLimit("power", "W", 1, -np.inf, 1.0, "drive power F_drive V <= P_max
 EXCLUSIVE_TOL = 1e-3
 """Drive and brake exclusion, relaxed: (F_d / F_d,max) (F_b / F_b,max) <= this [-]."""
 EXCLUSIVE = PathLimit("exclusive", "-", 1, -np.inf, EXCLUSIVE_TOL,
-                      "drive and brake not at once: (F_d/F_d,max)(F_b/F_b,max) small")
+                      "drive and brake not at once: (F_d/F_d,max)(F_b/F_b,max) small",
+                      relaxation=True)
 V_MIN = 0.5
 """Smallest speed [m/s]: the spatial form divides by V."""
 SPEED = PathLimit("speed", "m/s", 1, V_MIN, np.inf, "V >= V_MIN (dt/ds = 1/(V cos))")

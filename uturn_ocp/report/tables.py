@@ -154,7 +154,8 @@ def extras_table(results: dict) -> str:
                              f"{s['final_time'][1]:.4f} s{size}")
         if r.refinement is not None:
             f = r.refinement
-            steps = " -> ".join(f"{st['intervals']}" for st in f["steps"])
+            steps = " -> ".join(f"{st['intervals']}" + (" held" if st["how"] == "hold" else "")
+                                for st in f["steps"])
             last = f["steps"][-1]
             iterations = " + ".join(f"{st['iterations']}" for st in f["steps"])
             if f.get("kind", "").startswith("placement"):
@@ -169,8 +170,11 @@ def extras_table(results: dict) -> str:
                 head = (f"{name}: refinement {'converged' if f['converged'] else 'NOT converged'}"
                         f" (tol {f['tolerance']:.1e}, limits {f['limit_tolerance']:.0e}): ")
                 defect = f"max defect {last['max_error']:.2e}, "
-            lines.append(f"{head}intervals {steps}, {defect}largest limit excess between the "
-                         f"points {last['max_limit_excess']:.2e}; iterations {iterations}; "
+            held = f.get("held")
+            hold = (f" (the limits tightened at the points by up to {held['max_backoff']:.1e} "
+                    f"in {held['intervals']} intervals)" if held else "")
+            lines.append(f"{head}intervals {steps}{hold}, {defect}largest limit excess between "
+                         f"the points {last['max_limit_excess']:.2e}; iterations {iterations}; "
                          f"{f['total_solve_time']:.1f} s of solving over the steps"
                          + (f"; stopped before {f['stopped']}" if f.get("stopped") else ""))
     return "".join(f"{line}\n" for line in ([""] + lines if lines else []))

@@ -213,6 +213,14 @@ class Solution:
     P: np.ndarray | None = field(default=None, repr=False)
     starts: dict | None = None
     refinement: dict | None = None
+    backoff: np.ndarray | None = field(default=None, repr=False)
+    """The path limits' tightening per interval this point was solved with
+    (``Transcription.bounds``; None: the NLP's own limits) [-]."""
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg) this point was solved with."""
+        return self.transcription.bounds(self.backoff)
 
     @property
     def has_point(self) -> bool:
@@ -280,7 +288,8 @@ def _usable(warm: dict | None, tr: Transcription) -> bool:
 
 def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
           warm: dict | None = None, kind: str | None = None,
-          fractions: np.ndarray | None = None, start: Start | None = None) -> Solution:
+          fractions: np.ndarray | None = None, start: Start | None = None,
+          backoff: np.ndarray | None = None) -> Solution:
     """One attempt of the problem's NLP solver (``solver.backend``) at ``model`` for
     ``problem``.
 
@@ -290,6 +299,7 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     ``fractions``: interval lengths as fractions of the horizon (None: the problem's graded
     default mesh); a new mesh with the same N needs no rebuild. ``start``: a physical start
     point used instead of the manoeuvre's default when there is no usable warm start.
+    ``backoff``: the path limits tightened per interval (``Transcription.bounds``) [-].
     """
     registry.info(model)  # an ArgumentError naming the choices
     tr = transcription(problem, model, intervals)
@@ -300,7 +310,8 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     b = built(problem, model, intervals, kind)
     manoeuvre = tr.ocp.manoeuvre
     steady, guess, P = parameters(problem, tr, fractions)
-    args = dict(p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=tr.lbg, ubg=tr.ubg)
+    lbg, ubg = tr.bounds(backoff)
+    args = dict(p=P, lbx=tr.lbw, ubx=tr.ubw, lbg=lbg, ubg=ubg)
     if use_warm:
         args.update(x0=warm["w"], lam_x0=warm["lam_x"], lam_g0=warm["lam_g"])
         # keep the scales the warm point was solved in, so it is the same point
@@ -308,7 +319,8 @@ def solve(problem: Problem, model: str = "four_wheel", intervals: int | None = N
     else:
         args["x0"] = tr.start_point(P, start or manoeuvre.start(problem, guess))
     common = dict(problem=problem, model=model, transcription=tr, steady=steady,
-                  build_time=b.build_time, attempts=(kind,))
+                  build_time=b.build_time, attempts=(kind,),
+                  backoff=None if backoff is None else np.asarray(backoff, float))
     solver_backend = backend(b.backend)
     inputs = solver_backend.arguments(b.prepared, args)
     began = time.perf_counter()

@@ -7,7 +7,14 @@ points by more than ``LIMIT_TOL`` of the limit, is split and the problem re-solv
 every interval is under both or the re-mesh budget is spent. :func:`place` is the same loop
 on the path-limit excess (the collocation polynomial's and the re-integration's), and on the
 defect too where the re-integration drifts: the default of the free-speed manoeuvres, so
-that their default mesh passes ``--verify`` (``transcription.place``).
+that their default mesh passes ``--verify`` (``transcription.place``). After its first
+``splits`` re-meshes (``transcription.place_splits``; none by default) the placement keeps
+the mesh and *holds* the limits instead: each interval's limits are tightened at its
+collocation points by ``HOLD_MARGIN`` times the excess found between them, and the same NLP
+re-solved warm from its own primal-dual point (a back-off, ``Transcription.bounds``), until
+none is exceeded between the points. A hold costs a few iterations where a split costs a new
+NLP and a moved start, and its answer is on the safe side: it keeps the limits on the
+re-integrated trajectory, and a tightened limit can only lengthen the optimal time.
 
 Each re-solve starts warm from the previous primal-dual point moved onto the new mesh
 (``transcription.remesh.move``). Where a manoeuvre's optima come in known branches
@@ -47,6 +54,13 @@ PLACE_DEFECT_TOL = 1e-3
 """The collocation-defect tolerance :func:`place` takes on once the re-integration drifts from
 the collocated path (``check``), in units of the state scales [-]: the level at which the
 bundled several-corner roads re-integrate within 1 cm (docs/hairpin.md §6)."""
+HOLD_MARGIN = 1.0
+"""A hold tightens an interval's limits by this times the excess found between its points [-]:
+the bulge between the points moves a little with the solution, and a margin above 1 keeps
+most holds to one re-solve (docs/hairpin.md §5.1)."""
+HOLD_MAX = 0.1
+"""Largest tightening of a hold, in units of each limit [-]: an excess that would need more is
+no bulge between the points, and that interval is split instead."""
 PLACE_GROWTH = 4
 """Largest placed mesh, in multiples of the first one's intervals [-]: where the limits are
 exceeded by a drift of the whole re-integrated trajectory, not inside single intervals,
@@ -88,6 +102,8 @@ class RefineStep:
     solve_time: float
     success: bool
     how: str = "first"
+    max_backoff: float = 0.0
+    """The largest tightening of a path limit this solve had (a hold) [-]."""
 
 
 def refine(problem: Problem, model: str, tol: float | None = None,
@@ -124,7 +140,8 @@ def refine(problem: Problem, model: str, tol: float | None = None,
 
 
 def place(problem: Problem, model: str, first: Solution, max_iter: int = PLACE_STEPS,
-          starts: int = DEFAULT_STARTS, check: Callable | None = None) -> Solution:
+          starts: int = DEFAULT_STARTS, check: Callable | None = None,
+          splits: int = PLACE_STEPS) -> Solution:
     """``first`` on a mesh that keeps the path limits between the collocation points and
     whose re-integration stays on the collocated path: the intervals whose limits are
     exceeded there by more than ``LIMIT_TOL`` are split (up to ``PLACE_PIECES`` pieces each)
@@ -135,25 +152,30 @@ def place(problem: Problem, model: str, first: Solution, max_iter: int = PLACE_S
     the true dynamics keep the limits too, and whether the re-integrated path drifts from
     the collocated one. From the first drift on, the loop is :func:`refine`'s, the
     collocation defect a criterion at ``PLACE_DEFECT_TOL`` (a road of several corners or a
-    weave, whose yaw transients the limits alone do not resolve)."""
+    weave, whose yaw transients the limits alone do not resolve). After ``splits`` re-meshes
+    that split, the limits are held on the last mesh instead (module docstring); the
+    defect's re-meshes always split."""
     if not first.success:
         return first
     return _loop(problem, model, math.inf, max_iter, None, first, starts,
-                 max_pieces=PLACE_PIECES, kind="placement", check=check)
+                 max_pieces=PLACE_PIECES, kind="placement", check=check, splits=splits)
 
 
 def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: int | None,
           first: Solution | None, starts: int, max_pieces: int, kind: str,
-          check: Callable | None = None) -> Solution:
+          check: Callable | None = None, splits: int = PLACE_STEPS) -> Solution:
     N = first.transcription.intervals if first is not None else \
         intervals or problem.transcription.intervals
     history, best, total_time, result, stopped = [], None, 0.0, first, None
+    backoff, split_count = None, 0
     for iteration in range(max_iter + 1):
         if iteration == 0:
             how = "first"
             if result is None:
                 result = solve_starts(problem, model, starts, N) if starts else \
                     solve_robust(problem, model, N)
+        elif backoff is not None:
+            result, how = _hold(problem, model, best, backoff), "hold"
         else:
             result, how = _resolve(problem, model, best, fractions, starts)
         total_time += result.solve_time
@@ -175,10 +197,17 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
         history.append(RefineStep(N, float(errors.max()), float(excess.max()),
                                   result.final_time,
                                   result.metrics().get("effective_radius", math.nan),
-                                  result.iterations, result.solve_time, True, how))
+                                  result.iterations, result.solve_time, True, how,
+                                  0.0 if result.backoff is None else
+                                  float(result.backoff.max())))
         best = result
         if (errors.max() <= tol and excess.max() <= LIMIT_TOL) or iteration == max_iter:
             break
+        backoff = _held(result, excess) if kind == "placement" and split_count >= splits \
+            else None
+        if backoff is not None:
+            continue
+        split_count += 1
         fractions = split(tr.fractions(result.P), errors, min(tol, 1.0), tr.method.degree,
                           max_pieces=max_pieces, excess=excess)
         if kind.startswith("placement") and \
@@ -198,9 +227,34 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
                  and history[-1].max_limit_excess <= LIMIT_TOL)
     info = {"kind": kind, "tolerance": tol if math.isfinite(tol) else None,
             "limit_tolerance": LIMIT_TOL, "max_iter": max_iter, "converged": bool(converged),
-            "stopped": stopped,
+            "stopped": stopped, "held": _held_summary(final),
             "total_solve_time": total_time, "steps": [asdict(s) for s in history]}
     return replace(final, refinement=info)
+
+
+def _held_summary(solution: Solution | None) -> dict | None:
+    """{largest tightening [-], intervals tightened [-]} of a held solution, else None."""
+    b = None if solution is None else solution.backoff
+    if b is None or not np.any(b):
+        return None
+    return {"max_backoff": float(b.max()), "intervals": int(np.count_nonzero(b))}
+
+
+def _held(result: Solution, excess: np.ndarray) -> np.ndarray | None:
+    """The tightening of a hold after ``result`` (N,) [-]: its own plus ``HOLD_MARGIN`` times
+    each interval's ``excess`` above ``LIMIT_TOL``; None where some interval needs more than
+    ``HOLD_MAX`` or its re-integration failed (inf): that mesh must be split."""
+    previous = np.zeros(excess.size) if result.backoff is None else result.backoff
+    backoff = previous + np.where(excess > LIMIT_TOL, HOLD_MARGIN * excess, 0.0)
+    return backoff if np.all(np.isfinite(backoff)) and backoff.max() <= HOLD_MAX else None
+
+
+def _hold(problem: Problem, model: str, previous: Solution, backoff: np.ndarray) -> Solution:
+    """The problem on ``previous``'s own mesh with its path limits tightened by ``backoff``,
+    warm from its primal-dual point (the same NLP: no build, no move)."""
+    tr = previous.transcription
+    return solve_robust(problem, model, tr.intervals, warm=previous.warm,
+                        fractions=tr.fractions(previous.P), backoff=backoff)
 
 
 def _resolve(problem: Problem, model: str, previous: Solution, fractions: np.ndarray,

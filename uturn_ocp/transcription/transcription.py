@@ -124,6 +124,44 @@ class Transcription:
         """Interval lengths as fractions of the horizon [-], (N,)."""
         return np.asarray(P, float)[self.P.slice("mesh_fractions")]
 
+    # --- the bounds of g ----------------------------------------------------------------------
+    def limit_rows(self) -> np.ndarray:
+        """Where the model's path limits ``h`` sit in g: (N, d, nh) row indices, interval after
+        interval, collocation point after point (``interval.interval_function``'s rows: per
+        point the collocation equations, the algebraic equations, h and the manoeuvre's path
+        rows; continuity last)."""
+        m, d, N = self.model, self.method.degree, self.intervals
+        nx, nz, nh = m.x.size, m.z.size, m.h_bounds[0].size
+        block = self.row_counts["interval"]
+        start = (np.arange(N)[:, None] * block + np.arange(d)[None, :] * ((block - nx) // d)
+                 + nx + nz)
+        return start[:, :, None] + np.arange(nh)[None, None, :]
+
+    def bounds(self, backoff: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(lbg, ubg): the NLP's bounds with the path limits of each interval k tightened by
+        ``backoff[k]`` [-] (N,), in units of each limit (its scale), at every collocation point
+        of the interval: a finite upper bound lowered and a finite lower bound raised by it,
+        a relaxation's bound left as it is (``PathLimit.relaxation``). None or zeros: the
+        NLP's own bounds (the mesh placement's hold, ``solve.refinement``)."""
+        if backoff is None:
+            return self.lbg, self.ubg
+        b = np.asarray(backoff, float)
+        if b.shape != (self.intervals,) or not np.all(np.isfinite(b)) or np.any(b < 0):
+            raise ValueError(f"backoff must be {self.intervals} finite numbers >= 0")
+        if not np.any(b):
+            return self.lbg, self.ubg
+        held = np.concatenate([np.full(lim.size, not lim.relaxation)
+                               for lim in self.model.path_limits])
+        rows = self.limit_rows()
+        rows, amount = rows.ravel(), (b[:, None, None] * held[None, None, :]
+                                      * np.ones(rows.shape)).ravel()
+        lbg, ubg = self.lbg.copy(), self.ubg.copy()
+        ubg[rows] = np.where(np.isfinite(ubg[rows]), ubg[rows] - amount, ubg[rows])
+        lbg[rows] = np.where(np.isfinite(lbg[rows]), lbg[rows] + amount, lbg[rows])
+        if np.any(lbg[rows] > ubg[rows]):
+            raise ValueError("backoff closes a path limit (its lower bound above its upper)")
+        return lbg, ubg
+
     def with_scales(self, P: np.ndarray, scaled_in: np.ndarray) -> np.ndarray:
         """``P`` with the variable scales of ``scaled_in`` (for a warm start from it); the
         mesh and the design stay P's own."""
