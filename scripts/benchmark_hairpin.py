@@ -17,7 +17,8 @@ now: read them as figures, not as pass/fail.
 Then (``targets``; alone with ``--targets-only``) the targets of the free-speed engine, each
 beside the old engine (MUMPS' automatic ordering and 1000 % workspace, no mesh placement)
 timed in the same run: ``solve nvf_hairpin.yaml --verify`` as a user runs it, the certified
-answer per model (the default solve, its mesh placed, verified, against the limit
+answer per model (the default solve, its limits held on the first mesh, and the placements
+that split the mesh 1, 2 or up to 16 times before they hold, each verified, against the limit
 extrapolated from N = 80/160/320), the cost of N = 160 against N = 40, the N = 320 solve,
 ``--verify`` of every bundled free-speed problem at its default, and the U-turn at N = 40
 and 160. Solve times there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded
@@ -50,6 +51,8 @@ from benchmark import use_compiled  # noqa: E402
 PROBLEMS = ("nvf_hairpin", "fs_ev_hairpin", "nvf_min_hairpin", "nvf_skidpad",
             "nvf_acceleration")
 TARGET = 1.0
+SPLITS_ONLY = 16
+"""``transcription.place_splits`` at which the placement only splits (as before holds)."""
 
 
 def compiled_cache(problem, repeats: int) -> None:
@@ -121,29 +124,37 @@ def targets(paths: dict) -> None:
     hairpin = paths["nvf_hairpin"]
     print("\n== targets (issue 20); old = MUMPS auto ordering and 1000 % workspace, no "
           "mesh placement, timed in the same run")
-    for label, extra in (("now", []), ("old", _sets(OLD_ENGINE))):
+    runs = (("now", []), ("splits only", _sets({"transcription.place_splits": SPLITS_ONLY})),
+            ("old", _sets(OLD_ENGINE)))
+    for label, extra in runs:
         wall, code, out = _cli(["solve", str(hairpin), "--verify", *extra])
         print(f"solve nvf_hairpin.yaml --verify ({label}): wall {wall:.1f} s, exit {code} "
               f"({'passes' if code == 0 else 'fails'}; target: passes, <= 3 s)", flush=True)
     problem = uo.load_problem(hairpin)
     old = uo.override(problem, OLD_ENGINE)
     for model in FREE_PAIR:  # certified: verify passes, T within 0.1 % of the converged limit
-        start = time.perf_counter()
-        r = uo.solve_models(problem, [model])[model]
-        check = uo.verify(r, problem)
-        wall = time.perf_counter() - start
         fixed = uo.override(problem, {"transcription.place": False})
         levels = {N: _timed_solve(fixed, model, N)[2] for N in (80, 160, 320)}
         d1, d2 = levels[80] - levels[160], levels[160] - levels[320]
         order = math.log2(d1 / d2) if d1 * d2 > 0 else math.nan
         limit = levels[320] - d2 / (2 ** order - 1) if order > 0 else levels[320]
-        gap = (r.final_time - limit) / limit
-        print(f"certified {model}: {wall:.1f} s wall (solve, placement over "
-              f"{' -> '.join(str(st['intervals']) for st in r.refinement['steps'])}, verify "
-              f"{check.status}); T {r.final_time:.6f} s against the fixed-mesh levels "
+        print(f"{model}: the fixed-mesh levels "
               f"{', '.join(f'{N}: {T:.6f}' for N, T in levels.items())} s, limit "
-              f"{limit:.6f} s ({'order ' + format(order, '.2f') if order > 0 else 'no order: the finest level'}"
-              f"): {100 * gap:+.3f} % (target: passes, within 0.1 %, <= 10 s)", flush=True)
+              f"{limit:.6f} s ({'order ' + format(order, '.2f') if order > 0 else 'no order: the finest level'})",
+              flush=True)
+        for splits in (0, 1, 2, SPLITS_ONLY):
+            placed = uo.override(problem, {"transcription.place_splits": splits})
+            start = time.perf_counter()
+            r = uo.solve_models(placed, [model])[model]
+            check = uo.verify(r, problem)
+            wall = time.perf_counter() - start
+            gap = (r.final_time - limit) / limit
+            steps = r.refinement["steps"]
+            print(f"  place_splits {splits:>2}: {wall:.1f} s wall (solve, placement over "
+                  f"{' -> '.join(str(st['intervals']) + (' held' if st['how'] == 'hold' else '') for st in steps)}, "
+                  f"{' + '.join(str(st['iterations']) for st in steps)} iterations, verify "
+                  f"{check.status}); T {r.final_time:.6f} s: {100 * gap:+.3f} % (certified: "
+                  "passes, within 0.1 %, <= 10 s)", flush=True)
     for model in ("four_wheel_free", "bicycle_free"):
         rows = {}
         for label, p in (("now", problem), ("old", old)):

@@ -201,6 +201,9 @@ def test_refine_from_yaml_and_command_line(tmp_path):
     ("transcription.refine_tol", -1e-3, "> 0"),
     ("transcription.refine_max_iter", 0, ">= 1"),
     ("transcription.refine_max_iter", 2.5, "integer"),
+    ("transcription.place_splits", -1, ">= 0"),
+    ("transcription.place_splits", 17, "<= 16"),
+    ("transcription.place_splits", 1.5, "integer"),
 ])
 def test_bad_refinement_settings_are_one_line_errors(key, value, allowed):
     with pytest.raises(ProblemError) as info:

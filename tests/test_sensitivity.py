@@ -262,3 +262,29 @@ def test_a_value_that_makes_the_mesh_jump_has_no_derivative():
         entry = s.entries[key]
         assert entry.derivatives["final_time"] is None and "jumps" in entry.note
     assert s.entries["vehicle.mass"].derivatives["final_time"] > 0
+
+
+@pytest.mark.slow
+def test_a_held_solution_has_the_derivatives_of_its_tightened_problem():
+    """The default free-speed solve holds its limits by tightening them (solve.refinement):
+    its KKT system is the tightened problem's (Solution.bounds), so dT/dp equals central
+    differences of warm re-solves with the same tightening, to 1e-4. Taken from the NLP's own
+    bounds instead, the tightened rows active at the optimum would look inactive."""
+    from uturn_ocp.analysis.verify import mesh_check
+    from uturn_ocp.solve import refinement
+    from uturn_ocp.workflows import result_of
+    problem = uo.load_problem(bundled("nvf_hairpin"))
+    model = "four_wheel_free"
+    held = refinement.place(problem, model, strategies.solve_starts(problem, model),
+                            check=lambda s: mesh_check(result_of(s), problem), splits=0)
+    assert held.backoff is not None and held.backoff.max() > 1e-3
+    s = sensitivity.of(held)
+    for key in ("vehicle.mass", "vehicle.cg_height", "tyre.grip.mu_nom"):
+        value = s.entries[key].value
+        h = 1e-5 * value
+        T = [nlp.solve(sensitivity.with_value(problem, key, value + sg * h), model,
+                       warm=held.warm, backoff=held.backoff).final_time for sg in (1, -1)]
+        fd = (T[0] - T[1]) / (2 * h)
+        kkt_value = s.entries[key].derivatives["final_time"]
+        assert abs(kkt_value - fd) <= 1e-4 * max(abs(fd), 1e-2 * held.final_time / value), \
+            (key, kkt_value, fd)
