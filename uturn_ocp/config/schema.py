@@ -292,8 +292,8 @@ class Transcription(_Frozen):
         default=0,
         description="how many times the placement may split the mesh before it holds the "
         "limits on it instead [-]: a hold tightens the limits of each interval with an "
-        "excess, at its collocation points, by 1.5 times that excess and re-solves the same "
-        "NLP warm (solve.refinement); 0 holds them on the first mesh (the fastest answer that "
+        "excess, at its collocation points, by that excess and re-solves the same NLP warm "
+        "(solve.refinement); 0 holds them on the first mesh (the fastest answer that "
         "passes --verify); each split refines the mesh where the limits switch, closer to the "
         "mesh-converged time (docs/hairpin.md §5.1); 16 splits only, as the placement did "
         "before holds existed",

@@ -56,8 +56,9 @@ the collocated path (``check``), in units of the state scales [-]: the level at 
 bundled several-corner roads re-integrate within 1 cm (docs/hairpin.md §6)."""
 HOLD_MARGIN = 1.0
 """A hold tightens an interval's limits by this times the excess found between its points [-]:
-the bulge between the points moves a little with the solution, and a margin above 1 keeps
-most holds to one re-solve (docs/hairpin.md §5.1)."""
+the bulge between the points stays where it was, so the excess itself lowers it under the
+limit. Measured on the bundled hairpins: 1 holds each in one re-solve and costs the least
+time; 1.2, 1.5 and 2 took as many re-solves or more (docs/log/free_speed.md)."""
 HOLD_MAX = 0.1
 """Largest tightening of a hold, in units of each limit [-]: an excess that would need more is
 no bulge between the points, and that interval is split instead."""
