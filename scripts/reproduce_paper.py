@@ -30,7 +30,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import uturn_ocp as uo  # noqa: E402
-from uturn_ocp.analysis import verify  # noqa: E402
 from uturn_ocp.analysis.paper import (FIXED_INPUTS, arithmetic, fixed_input,  # noqa: E402
                                       slip_limit, summarise)
 from uturn_ocp.models import G  # noqa: E402
@@ -40,7 +39,7 @@ from uturn_ocp.models import G  # noqa: E402
 
 def optimal(problem, intervals: int | None) -> tuple[dict, dict]:
     results = uo.solve_models(problem, intervals=intervals)
-    checks = verify.verify_all(results, problem)
+    checks = uo.verify_all(results, problem)
     return results, checks
 
 

@@ -237,7 +237,8 @@ def _solve(args) -> int:
                                      refine=args.refine or None,
                                      sensitivities=args.sensitivities,
                                      jobs=args.jobs or usable_cores())
-    checks = workflows.verify_all(results, problem, position_tol=args.verify_tol,
+    checks = workflows.verify_all(results, problem, jobs=args.jobs or usable_cores(),
+                                  position_tol=args.verify_tol,
                                   heading_tol=args.verify_heading_tol) if args.verify else {}
     summary = report(problem.name, results, checks, overrides)
     if args.out is not None:

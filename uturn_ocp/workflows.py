@@ -6,6 +6,7 @@ analysis / studies) and returns what a user reads: a ``Problem``, ``Result`` obj
 """
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -14,7 +15,7 @@ import numpy as np
 from . import config
 from .analysis import sensitivity
 from .analysis.results import Result, result_of
-from .analysis.verify import mesh_check, verify, verify_all
+from .analysis.verify import mesh_check, verify
 from .config.schema import Problem
 from . import ocp
 from .models import registry
@@ -106,6 +107,14 @@ def solve_models(problem: Problem, models=None, intervals: int | None = None,
         nlp.check_resources(Structure.of(problem, m, intervals), problem.solver.max_wall_time)
     tasks = [(problem, m, starts, intervals, refine, sensitivities) for m in models]
     return dict(zip(models, side_by_side(_solve_model, tasks, jobs, lost=_lost)))
+
+
+def verify_all(results: dict, problem: Problem, jobs: int = 1, **options) -> dict:
+    """{model name: Verification} for every Result in ``results`` (``options`` as
+    ``analysis.verify.verify``); ``jobs`` > 1: the re-integrations side by side in up to that
+    many forked processes, as :func:`solve_models` solves (the same Verifications)."""
+    tasks = [(r, problem) for r in results.values()]
+    return dict(zip(results, side_by_side(partial(verify, **options), tasks, jobs)))
 
 
 WORKER_DIED = "worker_died"

@@ -325,8 +325,3 @@ def _locate(t: np.ndarray, t_mesh: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     h = np.diff(t_mesh)
     s = np.where(k >= 0, (t - t_mesh[np.maximum(k, 0)]) / h[np.maximum(k, 0)], 0.0)
     return k, s
-
-
-def verify_all(results: dict, problem: Problem, **options) -> dict:
-    """{model name: Verification} for every Result in ``results`` (options as :func:`verify`)."""
-    return {name: verify(r, problem, **options) for name, r in results.items()}
