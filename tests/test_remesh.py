@@ -200,3 +200,22 @@ def test_a_hold_keeps_the_limits_between_the_points_at_a_small_and_safe_cost():
     assert 0 < info["held"]["max_backoff"] <= refinement.HOLD_MAX
     assert uo.verify(held, HAIRPIN).passed
     assert first.final_time < held.final_time < 1.001 * first.final_time
+
+
+def test_a_hold_adds_the_excess_and_gives_way_to_a_split_where_it_cannot_help():
+    """_held: the excess above LIMIT_TOL is added to the tightening; an interval that would
+    need more than HOLD_MAX, a failed re-integration (inf) or an interval the last hold
+    tightened that still exceeds as much as before asks for a split (None); an interval
+    that exceeds for the first time after a hold is held too."""
+    from types import SimpleNamespace
+    tol = LIMIT_TOL
+    first = SimpleNamespace(backoff=None)
+    np.testing.assert_allclose(refinement._held(first, np.array([0.5 * tol, 4 * tol, 0.0])),
+                               [0.0, 4 * tol, 0.0])
+    assert refinement._held(first, np.array([0.0, refinement.HOLD_MAX + tol])) is None
+    assert refinement._held(first, np.array([0.0, np.inf])) is None
+    held = SimpleNamespace(backoff=np.array([0.0, 4 * tol, 0.0]))
+    before = np.array([0.0, 4 * tol, 0.0])
+    assert refinement._held(held, np.array([0.0, 4 * tol, 0.0]), before) is None  # no progress
+    np.testing.assert_allclose(refinement._held(held, np.array([0.0, 2 * tol, 3 * tol]), before),
+                               [0.0, 6 * tol, 3 * tol])  # less than before, and a newcomer

@@ -168,7 +168,7 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
     N = first.transcription.intervals if first is not None else \
         intervals or problem.transcription.intervals
     history, best, total_time, result, stopped = [], None, 0.0, first, None
-    backoff, split_count = None, 0
+    backoff, split_count, held_excess = None, 0, None
     for iteration in range(max_iter + 1):
         if iteration == 0:
             how = "first"
@@ -204,9 +204,10 @@ def _loop(problem: Problem, model: str, tol: float, max_iter: int, intervals: in
         best = result
         if (errors.max() <= tol and excess.max() <= LIMIT_TOL) or iteration == max_iter:
             break
-        backoff = _held(result, excess) if kind == "placement" and split_count >= splits \
-            else None
+        backoff = _held(result, excess, held_excess if how == "hold" else None) \
+            if kind == "placement" and split_count >= splits else None
         if backoff is not None:
+            held_excess = excess
             continue
         split_count += 1
         fractions = split(tr.fractions(result.P), errors, min(tol, 1.0), tr.method.degree,
@@ -241,11 +242,18 @@ def _held_summary(solution: Solution | None) -> dict | None:
     return {"max_backoff": float(b.max()), "intervals": int(np.count_nonzero(b))}
 
 
-def _held(result: Solution, excess: np.ndarray) -> np.ndarray | None:
+def _held(result: Solution, excess: np.ndarray,
+          before: np.ndarray | None = None) -> np.ndarray | None:
     """The tightening of a hold after ``result`` (N,) [-]: its own plus ``HOLD_MARGIN`` times
-    each interval's ``excess`` above ``LIMIT_TOL``; None where some interval needs more than
-    ``HOLD_MAX`` or its re-integration failed (inf): that mesh must be split."""
+    each interval's ``excess`` above ``LIMIT_TOL``. None (that mesh must be split) where some
+    interval would need more than ``HOLD_MAX``, its re-integration failed (inf), or, after a
+    hold, an interval it tightened still exceeds by at least as much as ``before`` it (the
+    excess of a limit the hold does not tighten, a simple bound, or no bulge between the
+    points)."""
     previous = np.zeros(excess.size) if result.backoff is None else result.backoff
+    if before is not None and np.any((before > LIMIT_TOL) & (excess > LIMIT_TOL)
+                                     & (excess >= before)):
+        return None
     backoff = previous + np.where(excess > LIMIT_TOL, HOLD_MARGIN * excess, 0.0)
     return backoff if np.all(np.isfinite(backoff)) and backoff.max() <= HOLD_MAX else None
 

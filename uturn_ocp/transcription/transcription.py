@@ -151,7 +151,7 @@ class Transcription:
         if not np.any(b):
             return self.lbg, self.ubg
         held = np.concatenate([np.full(lim.size, not lim.relaxation)
-                               for lim in self.model.path_limits])
+                               for lim in self.model.path_limits] or [np.zeros(0, bool)])
         rows = self.limit_rows()
         rows, amount = rows.ravel(), (b[:, None, None] * held[None, None, :]
                                       * np.ones(rows.shape)).ravel()
