@@ -43,6 +43,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.config import bundled_problems  # noqa: E402
 from uturn_ocp.models.registry import FREE_PAIR  # noqa: E402
+from uturn_ocp.report.tables import mesh_steps  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
 from _baselines import solve_symbolic, symbolic  # noqa: E402
@@ -151,7 +152,7 @@ def targets(paths: dict) -> None:
             gap = (r.final_time - limit) / limit
             steps = r.refinement["steps"]
             print(f"  place_splits {splits:>2}: {wall:.1f} s wall (solve, placement over "
-                  f"{' -> '.join(str(st['intervals']) + (' held' if st['how'] == 'hold' else '') for st in steps)}, "
+                  f"{mesh_steps(r.refinement)}, "
                   f"{' + '.join(str(st['iterations']) for st in steps)} iterations, verify "
                   f"{check.status}); T {r.final_time:.6f} s: {100 * gap:+.3f} % (certified: "
                   "passes, within 0.1 %, <= 10 s)", flush=True)

@@ -138,6 +138,12 @@ def solve_table(name: str, results: dict, ratio: float | None,
     return "\n".join(lines)
 
 
+def mesh_steps(refinement: dict) -> str:
+    """The meshes of a refinement or placement, step after step: ``40 -> 56 -> 56 held``."""
+    return " -> ".join(f"{st['intervals']}" + (" held" if st["how"] == "hold" else "")
+                       for st in refinement["steps"])
+
+
 def extras_table(results: dict) -> str:
     """Lines for the multi-start spread and the refinement history, when they were run
     (empty otherwise)."""
@@ -154,8 +160,7 @@ def extras_table(results: dict) -> str:
                              f"{s['final_time'][1]:.4f} s{size}")
         if r.refinement is not None:
             f = r.refinement
-            steps = " -> ".join(f"{st['intervals']}" + (" held" if st["how"] == "hold" else "")
-                                for st in f["steps"])
+            steps = mesh_steps(f)
             last = f["steps"][-1]
             iterations = " + ".join(f"{st['iterations']}" for st in f["steps"])
             if f.get("kind", "").startswith("placement"):

@@ -66,13 +66,12 @@ def move(tr_from, solution: dict, tr_to, P_to: np.ndarray) -> dict:
     # rows of g
     lg = np.zeros(tr_to.lbg.size)
     nx = tr_from.model.x.size
-    blocks_old, blocks_new = old.interval_rows(lam_g), new.interval_rows(lg)
-    colloc, points = blocks_old[0][..., :nx], blocks_old[0][..., nx:]
-    blocks_new[0][..., :nx] = new.from_value(old.value(colloc, weights), weights)
-    blocks_new[0][..., nx:] = new.from_density(old.density(points, weights), weights)
-    blocks_new[1][...] = _interp(new.t_mesh[1:], old.t_mesh[1:], blocks_old[1])
-    lg[:new.interval_end] = np.concatenate(
-        [blocks_new[0].reshape(new.N, -1), blocks_new[1]], axis=1).ravel()
+    (points_old, continuity_old), (points_new, continuity_new) = \
+        tr_from.interval_rows(), tr_to.interval_rows()
+    colloc, points = lam_g[points_old[..., :nx]], lam_g[points_old[..., nx:]]
+    lg[points_new[..., :nx]] = new.from_value(old.value(colloc, weights), weights)
+    lg[points_new[..., nx:]] = new.from_density(old.density(points, weights), weights)
+    lg[continuity_new] = _interp(new.t_mesh[1:], old.t_mesh[1:], lam_g[continuity_old])
     counts = tr_from.row_counts
     fixed = counts["terminal"] + counts["initial"]
     lg[new.interval_end:new.interval_end + fixed] = \
@@ -87,18 +86,10 @@ class _Grid:
     """The times of one transcription's nodes, collocation points and intervals."""
 
     def __init__(self, tr, P: np.ndarray, T: float):
-        self.tr, self.N, self.d = tr, tr.intervals, tr.method.degree
+        self.N, self.d = tr.intervals, tr.method.degree
         self.t_mesh, self.t_colloc = tr.node_times(P, T)
         self.h = np.diff(self.t_mesh)
-        self.per_interval = tr.row_counts["interval"]
-        self.interval_end = self.N * self.per_interval
-
-    def interval_rows(self, lam_g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(per collocation point (N, d, m), continuity (N, nx)) views of the interval rows."""
-        nx = self.tr.model.x.size
-        rows = lam_g[:self.interval_end].reshape(self.N, self.per_interval)
-        points = rows[:, :-nx].reshape(self.N, self.d, -1)
-        return points, rows[:, -nx:]
+        self.interval_end = self.N * tr.row_counts["interval"]
 
     # from this (old) grid: values per time
     def value(self, lam: np.ndarray, weights: np.ndarray) -> tuple:

@@ -125,17 +125,21 @@ class Transcription:
         return np.asarray(P, float)[self.P.slice("mesh_fractions")]
 
     # --- the bounds of g ----------------------------------------------------------------------
+    def interval_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the interval rows sit in g, the N blocks that come first: (per collocation
+        point (N, d, m), continuity (N, nx)) row indices (``interval.interval_function``'s
+        rows: per point the collocation equations, the algebraic equations, h and the
+        manoeuvre's path rows; continuity last)."""
+        N, nx = self.intervals, self.model.x.size
+        rows = np.arange(N * self.row_counts["interval"]).reshape(N, -1)
+        return rows[:, :-nx].reshape(N, self.method.degree, -1), rows[:, -nx:]
+
     def limit_rows(self) -> np.ndarray:
         """Where the model's path limits ``h`` sit in g: (N, d, nh) row indices, interval after
-        interval, collocation point after point (``interval.interval_function``'s rows: per
-        point the collocation equations, the algebraic equations, h and the manoeuvre's path
-        rows; continuity last)."""
-        m, d, N = self.model, self.method.degree, self.intervals
-        nx, nz, nh = m.x.size, m.z.size, m.h_bounds[0].size
-        block = self.row_counts["interval"]
-        start = (np.arange(N)[:, None] * block + np.arange(d)[None, :] * ((block - nx) // d)
-                 + nx + nz)
-        return start[:, :, None] + np.arange(nh)[None, None, :]
+        interval, collocation point after point (:meth:`interval_rows`)."""
+        m = self.model
+        first = m.x.size + m.z.size
+        return self.interval_rows()[0][..., first:first + m.h_bounds[0].size]
 
     def bounds(self, backoff: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(lbg, ubg): the NLP's bounds with the path limits of each interval k tightened by
@@ -153,8 +157,8 @@ class Transcription:
         held = np.concatenate([np.full(lim.size, not lim.relaxation)
                                for lim in self.model.path_limits] or [np.zeros(0, bool)])
         rows = self.limit_rows()
-        rows, amount = rows.ravel(), (b[:, None, None] * held[None, None, :]
-                                      * np.ones(rows.shape)).ravel()
+        amount = np.broadcast_to(b[:, None, None] * held, rows.shape).ravel()
+        rows = rows.ravel()
         lbg, ubg = self.lbg.copy(), self.ubg.copy()
         ubg[rows] = np.where(np.isfinite(ubg[rows]), ubg[rows] - amount, ubg[rows])
         lbg[rows] = np.where(np.isfinite(lbg[rows]), lbg[rows] + amount, lbg[rows])
