@@ -19,10 +19,11 @@ beside the old engine (MUMPS' automatic ordering and 1000 % workspace, no mesh p
 timed in the same run: ``solve nvf_hairpin.yaml --verify`` as a user runs it, the certified
 answer per model (the default solve, its limits held on the first mesh, and the placements
 that split the mesh 1, 2 or up to 16 times before they hold, each verified, against the limit
-extrapolated from N = 80/160/320), the cost of N = 160 against N = 40, the N = 320 solve,
-``--verify`` of every bundled free-speed problem at its default, and the U-turn at N = 40
-and 160. Solve times there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded
-machine disturbs less than the wall clock.
+extrapolated from N = 80/160/320), the cost of N = 160 against N = 40, the N = 320 solve
+(and with the opt-in ``solver.ipopt.residual_ratio_max: 1e-6``), ``--verify`` of every
+bundled free-speed problem at its default, and the U-turn at N = 40 and 160. Solve times
+there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded machine disturbs less
+than the wall clock.
 
 Last (``roll``; alone with ``--roll-only``) the roll-and-pitch model (``four_wheel_roll_free``)
 against ``four_wheel_free`` on nvf_roll_hairpin at the same fixed meshes (issue 22's target:
@@ -52,6 +53,9 @@ from benchmark import use_compiled  # noqa: E402
 PROBLEMS = ("nvf_hairpin", "fs_ev_hairpin", "nvf_min_hairpin", "nvf_skidpad",
             "nvf_acceleration")
 TARGET = 1.0
+LOOSE_REFINEMENT = {"residual_ratio_max": 1e-6}
+"""The opt-in looser linear solves for fine meshes (docs/hairpin.md §5.1), timed beside the
+default at N = 320."""
 SPLITS_ONLY = 16
 """``transcription.place_splits`` at which the placement only splits (as before holds)."""
 
@@ -170,6 +174,10 @@ def targets(paths: dict) -> None:
     seconds, iterations, T = _timed_solve(problem, "four_wheel_free", 320)
     print(f"hairpin four_wheel_free N = 320: {seconds:.1f} s CPU, {iterations} iterations, "
           f"T {T:.6f} s (target: solves, <= 30 s)", flush=True)
+    loose = uo.override(problem, {"solver.ipopt": LOOSE_REFINEMENT})
+    s2, i2, T2 = _timed_solve(loose, "four_wheel_free", 320)
+    print(f"  with solver.ipopt {LOOSE_REFINEMENT}: {s2:.1f} s CPU ({s2 / seconds:.2f}x), "
+          f"{i2} iterations, T {T2:.6f} s", flush=True)
     for name in PROBLEMS[1:]:
         p = uo.load_problem(paths[name])
         results = uo.solve_models(p)

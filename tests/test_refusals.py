@@ -84,6 +84,9 @@ CASES = [
      ["solver.ipopt.mehrotra_algorithm", "'yes', 'no'", "quote it"], []),
     ("ipopt-list-value", setting("solver.ipopt", "{max_soc: [1]}"),
      ["solver.ipopt.max_soc", "an integer in [0, 100]"], []),
+    # IPOPT itself stops with an invalid option above its residual_ratio_singular (1e-5)
+    ("ipopt-loose-residual-ratio", setting("solver.ipopt", "{residual_ratio_max: 1.0e-4}"),
+     ["solver.ipopt.residual_ratio_max", "a number in [1e-14, 1e-05]", "got 0.0001"], []),
     # the NLP backend and its own allow-list (solve.backends, config.fatrop)
     ("unknown-backend", setting("solver.backend", "knitro"),
      ["solver.backend", "knitro", "'ipopt'", "'fatrop'"], []),

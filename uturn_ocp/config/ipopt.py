@@ -89,6 +89,8 @@ ALLOWED = {
     "mumps_permuting_scaling": _int(0, 7, "MUMPS permuting scaling (MC64 job)"),
     "mumps_pivot_order": _int(0, 7, "MUMPS pivot ordering"),
     "mumps_scaling": _int(-2, 77, "MUMPS scaling"),
+    "residual_ratio_max": _real(1e-14, 1e-5, "linear solves' relative residual before "
+                                "iterative refinement stops (IPOPT refuses above 1e-5)"),
 }
 """Option name -> its type, range and meaning. Every other option is refused."""
 
