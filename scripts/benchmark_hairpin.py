@@ -124,8 +124,9 @@ def _timed_solve(problem, model: str, N: int) -> tuple[float, int, float]:
     return time.process_time() - start, r.iterations, r.final_time
 
 
-def targets(paths: dict) -> None:
-    """The issue-20 targets, each beside the old engine (``OLD_ENGINE``) in the same run."""
+def targets(paths: dict, repeats: int) -> None:
+    """The issue-20 targets, each beside the old engine (``OLD_ENGINE``) in the same run; the
+    U-turn's solves, a second or two each, ``repeats`` times interleaved (median and least)."""
     hairpin = paths["nvf_hairpin"]
     print("\n== targets (issue 20); old = MUMPS auto ordering and 1000 % workspace, no "
           "mesh placement, timed in the same run")
@@ -185,13 +186,24 @@ def targets(paths: dict) -> None:
         print(f"{name}: default mesh --verify: " + ", ".join(
             f"{m} {c.status} (N = {results[m].intervals})" for m, c in checks.items()),
             flush=True)
+    uturn(repeats)
+
+
+def uturn(repeats: int) -> None:
+    """The U-turn target: the four-wheel NVF U-turn cold at N = 40 and 160, ``repeats`` times
+    interleaved with the old engine (a second or two each: the median and the least)."""
     nvf = uo.load_problem()
+    old_uturn = uo.override(nvf, {"solver.ipopt": OLD_ENGINE["solver.ipopt"]})
     for N in (40, 160):
-        now, base = _timed_solve(nvf, "four_wheel", N), _timed_solve(
-            uo.override(nvf, {"solver.ipopt": OLD_ENGINE["solver.ipopt"]}), "four_wheel", N)
-        print(f"U-turn four_wheel N = {N}: {now[0]:.2f} s CPU, {now[1]} iterations (old "
-              f"{base[0]:.2f} s, {base[1]} iterations: {now[0] / base[0]:.2f}x; target: no "
-              f"slower at N = 40, <= 1.5 s at N = 160)", flush=True)
+        now, base = [], []
+        for _ in range(repeats):
+            now.append(_timed_solve(nvf, "four_wheel", N))
+            base.append(_timed_solve(old_uturn, "four_wheel", N))
+        t_now, t_base = (statistics.median(r[0] for r in runs) for runs in (now, base))
+        print(f"U-turn four_wheel N = {N}: {t_now:.2f} s CPU (median of {repeats}, least "
+              f"{min(r[0] for r in now):.2f} s), {now[0][1]} iterations (old {t_base:.2f} s, "
+              f"{base[0][1]} iterations: {t_now / t_base:.2f}x; target: no slower at N = 40, "
+              "<= 1.5 s at N = 160)", flush=True)
 
 
 ROLL_PAIR = ("four_wheel_free", "four_wheel_roll_free")
@@ -240,7 +252,7 @@ def main() -> None:
                         help="only the roll-and-pitch model against four_wheel_free (issue 22)")
     args = parser.parse_args()
     if args.targets_only:
-        targets({p.stem: p for p in bundled_problems()})
+        targets({p.stem: p for p in bundled_problems()}, args.repeats)
         return
     if args.roll_only:
         roll({p.stem: p for p in bundled_problems()}, args.repeats)
@@ -288,7 +300,7 @@ def main() -> None:
         print(f"  {row['model']:<16} V_e = {row['manoeuvre.entry_speed']:5.1f} m/s: "
               f"T = {row['final_time']:.4f} s ({row['status']})")
     print(f"\ntarget: cold solve of nvf_hairpin <= {TARGET:.1f} s per model")
-    targets(paths)
+    targets(paths, args.repeats)
     roll(paths, args.repeats)
 
 
