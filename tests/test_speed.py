@@ -203,12 +203,15 @@ def test_the_assembled_solver_reaches_the_symbolic_solvers_point(name, model):
 @pytest.mark.slow
 def test_a_looser_linear_solve_residual_reaches_the_same_optimum():
     """``solver.ipopt.residual_ratio_max: 1e-6`` (fewer iterative-refinement back-solves per
-    step, docs/hairpin.md §5.1) changes how each Newton step is solved, not the NLP: the
-    four-wheel hairpin on its fixed N = 40 mesh ends at the default's final time to 1e-9 and
-    its states to 1e-6 of their scales, both converged to ``solver.tol``."""
+    step, docs/hairpin.md §5.1) reaches IPOPT and changes how each Newton step is solved, not
+    the NLP: the four-wheel hairpin on its fixed N = 40 mesh ends at the default's final time
+    to 1e-9 and at its point to 1e-6 in the scaled variables, both converged to
+    ``solver.tol``."""
     problem = uo.override(uo.load_problem(bundled("nvf_hairpin")),
                           {"transcription.place": False})
     loose = uo.override(problem, {"solver.ipopt": {"residual_ratio_max": 1e-6}})
+    for kind in ("cold", "warm"):
+        assert ipopt_options(loose.solver, kind, "free")["ipopt.residual_ratio_max"] == 1e-6
     a, b = (nlp.solve(p, "four_wheel_free") for p in (problem, loose))
     assert a.success and b.success
     assert abs(b.final_time - a.final_time) <= 1e-9 * a.final_time
