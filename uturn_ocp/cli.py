@@ -233,11 +233,11 @@ def _solve(args) -> int:
     problem = _load(args, overrides)
     if args.out is not None:
         prepare_directory(args.out)
+    jobs = args.jobs or usable_cores()
     results = workflows.solve_models(problem, _models(args, problem), starts=args.starts,
                                      refine=args.refine or None,
-                                     sensitivities=args.sensitivities,
-                                     jobs=args.jobs or usable_cores())
-    checks = workflows.verify_all(results, problem, jobs=args.jobs or usable_cores(),
+                                     sensitivities=args.sensitivities, jobs=jobs)
+    checks = workflows.verify_all(results, problem, jobs=jobs,
                                   position_tol=args.verify_tol,
                                   heading_tol=args.verify_heading_tol) if args.verify else {}
     summary = report(problem.name, results, checks, overrides)
