@@ -101,13 +101,15 @@ def test_the_stage_layout_is_the_transcription_in_another_order(problem, model):
     np.testing.assert_allclose(gs[own], g[st.rows[own]], rtol=0, atol=1e-12)
     assert np.all(gs[~own] == 0) and sorted(st.rows[own]) == list(range(g.size))
     assert sum(st.nx[:-1]) + sum(st.nu) + st.nx[-1] == v.size
-    assert sum(st.ng) + (st.N * st.nx[0]) == gs.size  # dynamics: nx rows per interval
+    assert sum(st.ng) + sum(st.nx[1:]) == gs.size  # dynamics: a row per next-stage state
     np.testing.assert_array_equal(st.point(v), w)
     np.testing.assert_array_equal(st.lbx, tr.lbw[st.where])
     lam_x, lam_g = st.multipliers(np.ones(v.size), np.arange(gs.size, dtype=float))
     copies = np.bincount(st.where, minlength=w.size)
     np.testing.assert_array_equal(lam_x, copies)
     assert copies.max() == tr.intervals + 1  # T, or the hairpin's final-time global
+    if tr.ocp.jump_weight:  # each control but the last also the next stage's copy
+        assert np.all(copies[tr.index["U"][:-1]] == 2) and np.all(copies[tr.index["U"][-1]] == 1)
     np.testing.assert_array_equal(lam_g[st.rows[own]], np.flatnonzero(own))
 
 

@@ -56,7 +56,8 @@ q)`` (the first node) return :data:`Constraints`
     of the physical states ``x`` (name -> expression), the scaled globals ``g`` and the
     parameters ``q`` (every named entry of the NLP's parameter vector). ``objective(T~, g)`` is
     the Mayer term in scaled variables; ``control_weight`` weighs the time-mean of the squared
-    scaled controls added to it. ``manoeuvre`` gives, for one problem, the start point
+    scaled controls added to it, ``jump_weight`` the sum of the squared jumps of the scaled
+    controls from one interval to the next. ``manoeuvre`` gives, for one problem, the start point
     (``start``), the scales (``scales``, from ``reference``) and the measures of a solved
     trajectory (``metrics``).
     """
@@ -73,6 +74,11 @@ q)`` (the first node) return :data:`Constraints`
     nodes: Callable[[dict, dict, dict], Constraints]
     objective: Callable
     control_weight: float = 0.0
+    jump_weight: float = 0.0
+    """Weight of the squared jumps of the scaled controls between neighbouring intervals,
+    summed over the mesh's inner nodes, not weighted by time: a switch of a bang-bang rate
+    costs the same on any mesh, while a control that jumps back and forth between intervals
+    (a near-flat direction of a fine mesh) costs at every jump."""
     manoeuvre: object = None
     """The manoeuvre that made this OCP: its start point, scales and metrics."""
     initial_constraints: Callable[[dict, dict, dict], Constraints] = lambda x, g, q: []

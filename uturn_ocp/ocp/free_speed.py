@@ -32,6 +32,9 @@ from .base import Horizon, Ocp, Start
 CONTROL_WEIGHT = 1e-4
 """Weight of the mean squared scaled controls (steer rate, force rates) [-]: picks one of
 near-equal optima without moving the time measurably (tests/test_free_speed.py)."""
+JUMP_WEIGHT = 1e-5
+"""Weight of the summed squared jumps of the scaled controls between intervals [-]
+(``Ocp.jump_weight``): no chattering controls on fine meshes (docs/hairpin.md §5.1)."""
 BRAKING_FORCE = 100.0
 """A brake force above this is braking, in the metrics [N]."""
 TURNING_ACCELERATION = 1.0
@@ -94,12 +97,12 @@ class FreeSpeed:
     def free_ocp(self, model: VehicleModel, **specific) -> Ocp:
         """The Ocp with what every free-speed manoeuvre shares (the road horizon, the signs,
         the footprint on the road at every point and node, minimum final time, the control
-        weight, merged subexpressions) and its ``specific`` fields: parameters, globals,
+        weights, merged subexpressions) and its ``specific`` fields: parameters, globals,
         initial, terminal, initial_constraints."""
         return Ocp(model=model, horizon=self.horizon(), final={}, signs=self.signs(model),
                    path=self.on_road, nodes=self.on_road, objective=self.objective,
-                   control_weight=CONTROL_WEIGHT, manoeuvre=self, merge_subexpressions=True,
-                   **specific)
+                   control_weight=CONTROL_WEIGHT, jump_weight=JUMP_WEIGHT, manoeuvre=self,
+                   merge_subexpressions=True, **specific)
 
     @staticmethod
     def horizon() -> Horizon:
@@ -279,10 +282,9 @@ class FreeSpeed:
         road = guess.road
         V = guess.V_max
         r = V * road.kappa if road.kappa > 0 else 1.0
-        out = {"scale_s": road.length, "scale_n": max(road.n_max, 0.1), "scale_xi": 0.3,
-               "scale_V": V, "scale_beta": 0.05, "scale_r": max(r, 0.5), "scale_t": guess.T,
-               "scale_ax": G, "scale_ay": G, "scale_tf": guess.T}
-        return out
+        return {"scale_s": road.length, "scale_n": max(road.n_max, 0.1), "scale_xi": 0.3,
+                "scale_V": V, "scale_beta": 0.05, "scale_r": max(r, 0.5), "scale_t": guess.T,
+                "scale_ax": G, "scale_ay": G, "scale_tf": guess.T}
 
     def start(self, problem: Problem, guess: FreeGuess) -> Start:
         """The quasi-steady run ``guess`` as a start point (s the independent variable): on

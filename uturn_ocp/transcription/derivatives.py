@@ -7,7 +7,8 @@ over, most of a build (docs/performance.md §4). Here the interval's constraint
 Jacobian and Lagrangian Hessian are built once, in the interval's own variables
 (:func:`interval_columns`), mapped over the N intervals and scattered into the NLP's sparsity
 by index arithmetic. The rows outside the intervals (boundary, node and terminal
-constraints) and the Mayer objective touch a few variables and are differentiated directly.
+constraints), the Mayer objective and the control jumps between intervals touch a few
+variables each and are differentiated directly.
 
 :func:`for_ipopt` returns the NLP for nlpsol on MX symbols (g the interval's rows mapped, and
 the rest: given the whole SX graph, nlpsol spends a tenth of a second analysing it again)
@@ -121,11 +122,13 @@ def for_ipopt(tr: Transcription) -> tuple[dict, dict]:
     n_v = V.shape[0]
     rows_k, jac_k, hess_k, J_sp, H_sp = _interval_derivatives(tr, n_v)
     m = J_sp.size1()  # rows per interval: the NLP's first N m rows, interval after interval
-    # the rest: boundary, node and terminal rows, and the Mayer objective (a few variables)
+    # the rest: boundary, node and terminal rows, the Mayer objective (a few variables) and
+    # the control jumps between intervals (the controls)
     g_rest = g[N * m:]
     lam_rest, sigma = ca.SX.sym("lam_rest", g_rest.numel()), ca.SX.sym("sigma")
     J_rest = ca.jacobian(g_rest, w)
-    H_rest = ca.triu(ca.hessian(sigma * tr.mayer + ca.dot(lam_rest, g_rest), w)[0])
+    outside = tr.mayer + tr.ocp.jump_weight * tr.jumps if tr.ocp.jump_weight else tr.mayer
+    H_rest = ca.triu(ca.hessian(sigma * outside + ca.dot(lam_rest, g_rest), w)[0])
     # three Functions, so that each of IPOPT's evaluations computes only its own part
     rest_g = ca.Function("rest_g", [w, P], [g_rest])
     rest_jac = ca.Function("rest_jac", [w, P], [_nonzeros(J_rest)])

@@ -156,7 +156,18 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     if ocp.control_weight:
         # weighted by interval length: the time-mean of the squared scaled controls, any mesh
         objective = objective + ocp.control_weight * ca.sum2(effort_k)
+    U = _columns(w, index["U"])
+    jumps = control_jumps(U[:, :N - 1], U[:, 1:])
+    if ocp.jump_weight:
+        objective = objective + ocp.jump_weight * jumps
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(ocp, method, colloc, P_layout, index, nlp, lbw, ubw,
                          np.concatenate(lbg).astype(float), np.concatenate(ubg).astype(float),
-                         interval, ca.SX(mayer), row_counts)
+                         interval, ca.SX(mayer), row_counts, ca.SX(jumps))
+
+
+def control_jumps(before: ca.SX, after: ca.SX) -> ca.SX:
+    """The sum of the squared jumps of the scaled controls from the intervals ``before`` to
+    the intervals ``after`` (one column per interval, the same count), weighed by
+    ``Ocp.jump_weight`` in the objective."""
+    return ca.sumsqr(after - before)

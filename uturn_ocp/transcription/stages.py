@@ -3,7 +3,10 @@
 
 Stage k (k = 0..N) has a state: the states X_k at mesh node k, then the scaled horizon (a
 free one) and the globals, repeated in every stage (a variable shared by all intervals would
-couple all stages; the copies are tied by ``copy_{k+1} = copy_k``). Stage k < N has controls:
+couple all stages; the copies are tied by ``copy_{k+1} = copy_k``), and, where the objective
+weighs the control jumps between intervals (``Ocp.jump_weight``), at 0 < k < N a copy of
+interval k - 1's control (tied by ``copy_k = U_{k-1}``), so that the jump into interval k is
+local to stage k. Stage k < N has controls:
 interval k's collocation states, control and algebraics. Its rows are the dynamics first,
 interval k's continuity (whose coefficient of X_{k+1} is the identity) and the copies' ties,
 then its other rows: interval k's collocation, algebraic and path rows, the node rows at
@@ -22,6 +25,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from .direct_collocation import control_jumps
 from .transcription import Transcription
 
 COPY = -1
@@ -39,7 +43,8 @@ class Stages:
     lbg: np.ndarray = field(repr=False)
     ubg: np.ndarray = field(repr=False)
     nx: list
-    """Per stage (N + 1): the size of its state (X_k and the shared copies)."""
+    """Per stage (N + 1): the size of its state (X_k, the shared copies and a previous
+    control's copy)."""
     nu: list
     """Per stage: the size of its controls (0 in the last)."""
     ng: list
@@ -69,8 +74,8 @@ class Stages:
         return np.asarray(w, float).ravel()[self.where]
 
     def point(self, v: np.ndarray) -> np.ndarray:
-        """The transcription's w of a stage-ordered ``v``: a shared variable from its first
-        copy (stage 0)."""
+        """The transcription's w of a stage-ordered ``v``: a copied variable from its first
+        occurrence (a shared one from stage 0, a control from its own stage)."""
         _, first = np.unique(self.where, return_index=True)  # one per index of w, in order
         return np.asarray(v, float).ravel()[first]
 
@@ -141,6 +146,8 @@ def stage_layout(tr: Transcription) -> Stages:
     continuity = np.arange(nk - nx, nk)
     others = np.arange(nk - nx)
 
+    jumps = bool(ocp.jump_weight) and N > 1
+    n_u = tr.model.u.size
     v, where = [], []
 
     def variable(name: str, at: np.ndarray) -> ca.SX:
@@ -149,10 +156,12 @@ def stage_layout(tr: Transcription) -> Stages:
         where.append(at)
         return v[-1]
 
-    X, S, C = [], [], []
+    X, S, C, before = [], [], [], {}
     for k in range(N + 1):
         X.append(variable(f"X{k}", idx["X"][k]))
         S.append(variable(f"S{k}", shared))
+        if jumps and 0 < k < N:
+            before[k] = variable(f"Ub{k}", idx["U"][k - 1])  # interval k - 1's control
         if k < N:
             C.append((variable(f"Xc{k}", idx["Xc"][k]), variable(f"U{k}", idx["U"][k]),
                       variable(f"Z{k}", idx["Z"][k])))
@@ -168,13 +177,17 @@ def stage_layout(tr: Transcription) -> Stages:
         allowed = np.concatenate([idx["X"][k], shared]).astype(int)
         return add(_local(g[block.tolist()], w, allowed, ca.vertcat(X[k], S[k]), what), block)
 
-    effort = 0
+    effort = jump = 0
     for k in range(N):
         Xc, U, Z = C[k]
         g_k, e_k = tr.interval(X[k], X[k + 1], Xc, U, Z, S[k][:n_T], S[k][n_T:], data[:, k], P)
         effort += e_k
         add(g_k[continuity.tolist()], k * nk + continuity)            # the dynamics
         add(S[k + 1] - S[k], np.full(shared.size, COPY))               # and the copies' ties
+        if k + 1 in before:
+            add(before[k + 1] - U, np.full(n_u, COPY))
+        if k in before:
+            jump += control_jumps(before[k], U)
         n = add(g_k[others.tolist()], k * nk + others)
         n += at_node(k, nodes[k], f"node rows at node {k}")
         if k == 0:
@@ -183,9 +196,10 @@ def stage_layout(tr: Transcription) -> Stages:
     ng.append(at_node(N, terminal, "terminal rows") + at_node(N, nodes[N], f"node rows at node {N}"))
     mayer = _local(tr.mayer, w, shared, S[N], "objective")
     f = mayer + ocp.control_weight * effort if ocp.control_weight else mayer
+    f = f + ocp.jump_weight * jump if jumps else f
     where_, rows_ = np.concatenate(where).astype(int), np.concatenate(rows).astype(int)
     return Stages(nlp={"x": ca.vertcat(*v), "p": P, "f": f, "g": ca.vertcat(*expr)},
                   **_bounds(where_, rows_, tr.lbw, tr.ubw, tr.lbg, tr.ubg),
-                  nx=[nx + shared.size] * (N + 1),
+                  nx=[nx + shared.size + (n_u if k in before else 0) for k in range(N + 1)],
                   nu=[int(sum(c.numel() for c in C[k])) for k in range(N)] + [0], ng=ng,
                   where=where_, rows=rows_, n_w=w.numel(), n_g=g.numel())

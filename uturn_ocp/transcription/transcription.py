@@ -37,11 +37,15 @@ class Transcription:
     """The one collocation interval the NLP maps over its N intervals
     (:func:`.interval.interval_function`)."""
     mayer: ca.SX | None = field(default=None, repr=False)
-    """The objective without the control regularisation (the NLP's ``f`` less the weighted
-    interval efforts), for derivatives assembled interval by interval (``derivatives``)."""
+    """The objective without the control regularisations (the NLP's ``f`` less the weighted
+    interval efforts and control jumps), for derivatives assembled interval by interval
+    (``derivatives``)."""
     row_counts: dict = field(default_factory=dict, repr=False)
     """How the rows of g are laid out: ``interval`` rows per interval (N such blocks first),
     then ``terminal``, ``initial`` and ``node`` rows per mesh node (N + 1 such blocks)."""
+    jumps: ca.SX | None = field(default=None, repr=False)
+    """The sum of the squared jumps of the scaled controls between neighbouring intervals
+    (``direct_collocation.control_jumps``), in the NLP's f with ``ocp.jump_weight``."""
 
     @property
     def model(self):
