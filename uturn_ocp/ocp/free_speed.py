@@ -31,7 +31,7 @@ from .base import Horizon, Ocp, Start
 
 CONTROL_WEIGHT = 1e-4
 """Weight of the mean squared scaled controls (steer rate, force rates) [-]: picks one of
-near-equal optima without moving the time measurably (tests/test_free_speed.py)."""
+near-equal optima without moving the time measurably."""
 JUMP_WEIGHT = 1e-5
 """Weight of the summed squared jumps of the scaled controls between intervals [-]
 (``Ocp.jump_weight``): no chattering controls on fine meshes (docs/hairpin.md §5.1)."""
