@@ -19,8 +19,10 @@ beside the old engine (MUMPS' automatic ordering and 1000 % workspace, no mesh p
 timed in the same run: ``solve nvf_hairpin.yaml --verify`` as a user runs it, the certified
 answer per model (the default solve, its limits held on the first mesh, and the placements
 that split the mesh 1, 2 or up to 16 times before they hold, each verified, against the limit
-extrapolated from N = 80/160/320), the cost of N = 160 against N = 40, the N = 320 solve
-(and with the opt-in ``solver.ipopt.residual_ratio_max: 1e-6``), ``--verify`` of every
+extrapolated from N = 80/160/320), the cost of N = 160 against N = 40 (medians of the
+repeats, also without the control-jump term, ``free_speed.JUMP_WEIGHT`` 0), the N = 320 solve
+(also without the control jumps, and with the opt-in ``solver.ipopt.residual_ratio_max:
+1e-6``), ``--verify`` of every
 bundled free-speed problem at its default, and the U-turn at N = 40 and 160. Solve times
 there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded machine disturbs less
 than the wall clock.
@@ -32,6 +34,7 @@ against ``four_wheel_free`` on nvf_roll_hairpin at the same fixed meshes (issue 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import statistics
@@ -44,6 +47,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.config import bundled_problems  # noqa: E402
 from uturn_ocp.models.registry import FREE_PAIR  # noqa: E402
+from uturn_ocp.ocp import free_speed  # noqa: E402
 from uturn_ocp.report.tables import mesh_steps  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
@@ -94,7 +98,9 @@ def compiled_cache(problem, repeats: int) -> None:
 OLD_ENGINE = {"solver.ipopt": {"mumps_pivot_order": 7, "mumps_mem_percent": 1000},
               "transcription.place": False}
 """The engine before issue 20, as problem settings: MUMPS' automatic ordering and IPOPT's
-1000 % workspace, no mesh placement (the baseline timed beside the current engine)."""
+1000 % workspace, no mesh placement (the baseline timed beside the current engine); its
+in-process rows also without the control-jump term (``_jump_weight(0.0)``), which the
+``solve`` command's row cannot switch off."""
 
 
 def _cli(args: list[str]) -> tuple[float, int, str]:
@@ -113,6 +119,23 @@ def _sets(settings: dict) -> list[str]:
         else:
             out += ["--set", f"{key}={str(value).lower()}"]
     return out
+
+
+@contextlib.contextmanager
+def _jump_weight(weight: float | None):
+    """The free-speed NLPs built with ``free_speed.JUMP_WEIGHT`` = ``weight`` inside (None:
+    as it is), the builds forgotten either side: the baseline without the control jumps."""
+    if weight is None:
+        yield
+        return
+    kept = free_speed.JUMP_WEIGHT
+    free_speed.JUMP_WEIGHT = weight
+    nlp.forget_builds()
+    try:
+        yield
+    finally:
+        free_speed.JUMP_WEIGHT = kept
+        nlp.forget_builds()
 
 
 def _timed_solve(problem, model: str, N: int) -> tuple[float, int, float]:
@@ -162,19 +185,32 @@ def targets(paths: dict, repeats: int) -> None:
                   f"{check.status}); T {r.final_time:.6f} s: {100 * gap:+.3f} % (certified: "
                   "passes, within 0.1 %, <= 10 s)", flush=True)
     for model in ("four_wheel_free", "bicycle_free"):
-        rows = {}
-        for label, p in (("now", problem), ("old", old)):
-            rows[label] = {N: _timed_solve(p, model, N) for N in (40, 160)}
-        now, base = rows["now"], rows["old"]
-        print(f"hairpin {model}, cold, N = 160 against N = 40: CPU {now[160][0]:.1f} / "
-              f"{now[40][0]:.2f} s = {now[160][0] / now[40][0]:.2f}x, iterations {now[160][1]} / "
-              f"{now[40][1]} = {now[160][1] / now[40][1]:.2f}x (old: {base[160][0]:.1f} / "
-              f"{base[40][0]:.2f} s = {base[160][0] / base[40][0]:.2f}x, {base[160][1]} / "
-              f"{base[40][1]} iterations; N = 160 now {now[160][0] / base[160][0]:.2f}x the old "
-              "time; target <= 4.5x, <= 1.3x)", flush=True)
+        rows = {label: {40: [], 160: []} for label in ("now", "no jumps", "old")}
+        for _ in range(repeats):  # interleaved: the same load on each
+            for label, p, weight in (("now", problem, None), ("no jumps", problem, 0.0),
+                                     ("old", old, 0.0)):
+                with _jump_weight(weight):
+                    for N in (40, 160):
+                        rows[label][N].append(_timed_solve(p, model, N))
+        (now, lone, base) = ({N: (statistics.median(r[0] for r in runs), runs[0][1])
+                              for N, runs in rows[label].items()}
+                             for label in ("now", "no jumps", "old"))
+        print(f"hairpin {model}, cold, N = 160 against N = 40 (CPU, medians of {repeats}): "
+              f"{now[160][0]:.2f} / {now[40][0]:.2f} s = {now[160][0] / now[40][0]:.2f}x, "
+              f"iterations {now[160][1]} / {now[40][1]} = {now[160][1] / now[40][1]:.2f}x "
+              f"(without the control jumps: {lone[160][0]:.2f} / {lone[40][0]:.2f} s = "
+              f"{lone[160][0] / lone[40][0]:.2f}x, {lone[160][1]} / {lone[40][1]} iterations; "
+              f"old: {base[160][0]:.2f} / {base[40][0]:.2f} s = "
+              f"{base[160][0] / base[40][0]:.2f}x, {base[160][1]} / {base[40][1]} iterations; "
+              f"N = 160 now {now[160][0] / base[160][0]:.2f}x the old time; target <= 4.5x, "
+              "<= 1.3x)", flush=True)
     seconds, iterations, T = _timed_solve(problem, "four_wheel_free", 320)
     print(f"hairpin four_wheel_free N = 320: {seconds:.1f} s CPU, {iterations} iterations, "
           f"T {T:.6f} s (target: solves, <= 30 s)", flush=True)
+    with _jump_weight(0.0):
+        s0, i0, T0 = _timed_solve(problem, "four_wheel_free", 320)
+    print(f"  without the control jumps: {s0:.1f} s CPU ({seconds / s0:.2f}x), {i0} iterations, "
+          f"T {T0:.6f} s", flush=True)
     loose = uo.override(problem, {"solver.ipopt": LOOSE_REFINEMENT})
     s2, i2, T2 = _timed_solve(loose, "four_wheel_free", 320)
     print(f"  with solver.ipopt {LOOSE_REFINEMENT}: {s2:.1f} s CPU ({s2 / seconds:.2f}x), "
