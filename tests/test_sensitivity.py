@@ -288,3 +288,54 @@ def test_a_held_solution_has_the_derivatives_of_its_tightened_problem():
         kkt_value = s.entries[key].derivatives["final_time"]
         assert abs(kkt_value - fd) <= 1e-4 * max(abs(fd), 1e-2 * held.final_time / value), \
             (key, kkt_value, fd)
+
+
+@pytest.mark.slow
+def test_the_order_leaves_out_the_control_jumps_and_keeps_the_band():
+    """``sparse.ordering_pattern`` drops the given couplings (both ways, in the kept rows'
+    numbering) and nothing else; on the four-wheel hairpin's KKT pattern at N = 40 the band
+    order without the control-jump couplings is about as narrow as on the NLP without the
+    jump term (182 against 141, the jumps' own entries included), where following them
+    would double it (277)."""
+    from uturn_ocp.ocp import free_speed
+    band_order, ordering_pattern = sparse.band_order, sparse.ordering_pattern
+
+    kept = np.array([0, 2, 3])  # K's rows 0, 2 and 3, dense: 0, 1 and 2 of the pattern
+    out = ordering_pattern(ca.Sparsity.dense(3, 3), kept,
+                           np.array([[2, 3], [0, 1]]))  # (0, 1): K's row 1 is not kept
+    rows, cols = (np.asarray(a) for a in out.get_triplet())
+    assert out.nnz() == 7 and not np.any((rows == 1) & (cols == 2)) \
+        and not np.any((rows == 2) & (cols == 1))
+
+    def bandwidth(tr, unordered):
+        w, g, f = tr.nlp["x"], tr.nlp["g"], tr.nlp["f"]
+        lam = ca.SX.sym("lam", g.numel())
+        H = ca.hessian(f + ca.dot(lam, g), w)[0].sparsity()
+        J = ca.jacobian(g, w).sparsity()
+        K = ca.blockcat([[ca.DM(H, 1), ca.DM(J.T, 1)], [ca.DM(J, 1), ca.DM(J.size1(), J.size1())]])
+        pattern = K.sparsity() + K.sparsity().T
+        kept = np.arange(pattern.size1())
+        order = band_order(ordering_pattern(pattern, kept, unordered))
+        at = np.empty_like(order)
+        at[order] = np.arange(order.size)
+        rows, cols = (np.asarray(a) for a in pattern.get_triplet())
+        dense = sparse.dense_rows(pattern)  # ordered last, outside the band
+        inside = ~dense[rows] & ~dense[cols]
+        return int(np.abs(at[rows] - at[cols])[inside].max())
+
+    problem = uo.override(uo.load_problem(bundled("nvf_hairpin")), {"transcription.place": False})
+    tr = nlp.transcription(problem, "four_wheel_free", 40)
+    assert tr.ocp.jump_weight > 0
+    U = tr.index["U"]
+    jumps = np.column_stack([U[:-1].ravel(), U[1:].ravel()])
+    with_jumps_ignored, followed = bandwidth(tr, jumps), bandwidth(tr, None)
+    kept_weight = free_speed.JUMP_WEIGHT
+    try:
+        free_speed.JUMP_WEIGHT = 0.0
+        nlp.forget_builds()
+        without = bandwidth(nlp.transcription(problem, "four_wheel_free", 40), None)
+    finally:
+        free_speed.JUMP_WEIGHT = kept_weight
+        nlp.forget_builds()
+    assert with_jumps_ignored <= 1.35 * without and followed > 1.4 * with_jumps_ignored, \
+        (with_jumps_ignored, without, followed)

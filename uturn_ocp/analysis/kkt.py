@@ -51,6 +51,9 @@ class _Point:
     compliant: bool = True
     """Active inequality rows with their barrier compliance 1/sigma (:func:`_compliance`);
     False: as exact equalities (the fallback where that system is not solvable)."""
+    unordered: np.ndarray | None = None
+    """(k, 2) variable pairs whose coupling the LU's order does not follow: each control and
+    the next interval's, where the objective weighs their jumps (``sparse.ordering_pattern``)."""
 
     @classmethod
     def at(cls, tr, w, P, lam_g, lam_x, solver_functions: dict,
@@ -66,7 +69,9 @@ class _Point:
         slack_g = (np.where(lam_g >= 0, ubg - g, g - lbg)
                    + BOUND_RELAX * np.maximum(1.0, np.abs(bound)))
         slack_x = np.where(lam_x >= 0, tr.ubw - w, w - tr.lbw)
-        return cls(H=H, J=J,
+        U = tr.index["U"]
+        jumps = np.column_stack([U[:-1].ravel(), U[1:].ravel()]) if tr.ocp.jump_weight else None
+        return cls(H=H, J=J, unordered=jumps,
                    sigma_g=np.where(equality, 0.0, _ratio(lam_g, slack_g)),
                    sigma_x=_ratio(lam_x, slack_x), equality=equality,
                    fixed=tr.lbw == tr.ubw)
@@ -128,7 +133,7 @@ class _Point:
         K = self.matrix()
         K_times = Product(K)
         b = np.vstack([np.column_stack([rhs, U]), np.zeros((m, c + U.shape[1]))])
-        X, _, seconds = linear_solve(K, b, orders)
+        X, _, seconds = linear_solve(K, b, orders, unordered=self.unordered)
         b, Y, YU = b[:, :c], X[:, :c], X[:, c:]
 
         def updated(factor):  # Z -> K_t Z: the barrier K plus the low-rank term
@@ -148,7 +153,7 @@ class _Point:
                 K_t = self.matrix(factor)
                 # a check estimates the spread: RESIDUAL_TOL is accurate enough for it
                 Y_t, _, _ = linear_solve(K_t, b, orders if orders != "all" else tuple(ORDERS),
-                                         target=RESIDUAL_TOL)
+                                         target=RESIDUAL_TOL, unordered=self.unordered)
                 z = self._adjoint(Y_t, b, Product(K_t), factor, part)
             out[treatment] = z
         return out, seconds

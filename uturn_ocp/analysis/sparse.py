@@ -30,7 +30,8 @@ def woodbury(Y: np.ndarray, YU: np.ndarray, U: np.ndarray, delta: np.ndarray) ->
 
 
 def linear_solve(K: ca.DM, b: np.ndarray, orders: tuple = ("band", "amd"),
-                 refinements: int = 4, target: float = None) -> tuple[np.ndarray, float, dict]:
+                 refinements: int = 4, target: float = None,
+                 unordered: np.ndarray | None = None) -> tuple[np.ndarray, float, dict]:
     """(x, relative residual; nan and inf where K is singular, {order: seconds, inf where it
     did not reach RESIDUAL_TOL}) of K x = b for the sparse, symmetric indefinite KKT matrix
     K (:class:`_Lu`: sparse LU with partial pivoting, CSparse, in the first of ``orders``,
@@ -38,14 +39,16 @@ def linear_solve(K: ca.DM, b: np.ndarray, orders: tuple = ("band", "amd"),
     relative residual is above ``target`` (SOLVE_TOL; each step factorizes again: CasADi's
     Linsol does on every solve); the next order where the residual is not below
     RESIDUAL_TOL. With ``orders`` ``all`` (to time them), every order in turn until one
-    reaches the target. Measured (docs/sensitivities.md): CasADi's MUMPS Linsol returns
-    wrong solutions from N = 80 on, and in the natural order the LU fills in (2-17 s)."""
+    reaches the target. ``unordered``: (k, 2) entries of K the order does not follow (a
+    coupling that would widen the band, :func:`ordering_pattern`). Measured
+    (docs/sensitivities.md): CasADi's MUMPS Linsol returns wrong solutions from N = 80 on,
+    and in the natural order the LU fills in (2-17 s)."""
     target = SOLVE_TOL if target is None else target
     timing = orders == "all"
     best, seconds = None, {}
     for name in (tuple(ORDERS) if timing else orders):
         began = time.perf_counter()
-        attempt = _Lu(K, b, ORDERS[name])
+        attempt = _Lu(K, b, ORDERS[name], unordered)
         for _ in range(refinements):
             if not (math.isfinite(attempt.residual) and attempt.residual > target):
                 break
@@ -100,12 +103,12 @@ class _Lu:
     S = K_dd - C' K0^-1 C of the dense block (C = K[rest, dense]):
     x_d = S^-1 (b_d - C' K0^-1 b_r), x_r = K0^-1 b_r - K0^-1 C x_d."""
 
-    def __init__(self, K: ca.DM, b: np.ndarray, order):
+    def __init__(self, K: ca.DM, b: np.ndarray, order, unordered=None):
         self.K_times, self.b = Product(K), b
         dense = _dense(self.K_times.rows, K.size1())
         self.rest, self.dense = np.flatnonzero(~dense), np.flatnonzero(dense)
         K0 = K[self.rest.tolist(), self.rest.tolist()] if len(self.dense) else K
-        self.perm = order(K0.sparsity())
+        self.perm = order(ordering_pattern(K0.sparsity(), self.rest, unordered))
         self.K0 = K0[self.perm.tolist(), self.perm.tolist()]
         self.solver = ca.Linsol("kkt", "csparse", self.K0.sparsity())
         C = np.asarray(ca.densify(K[self.rest.tolist(), self.dense.tolist()]))
@@ -149,6 +152,27 @@ class _Lu:
             self.residual = math.inf
             return
         self._measure()
+
+
+def ordering_pattern(sparsity: ca.Sparsity, kept: np.ndarray,
+                     unordered: np.ndarray | None) -> ca.Sparsity:
+    """The pattern an order is worked out on: ``sparsity`` (K's rows and columns ``kept``)
+    without the entries ``unordered`` (pairs of K's indices, both ways). A control's
+    coupling to the next interval's (the free-speed objective's control jumps) is one step
+    per interval where the rows take two: followed, it pulls the band order's levels out of
+    step with the stages and doubles the band (the four-wheel hairpin at N = 40: 277 against
+    141); left out, its entries fall inside the band of the rest."""
+    if unordered is None or not len(unordered):
+        return sparsity
+    where = np.full(int(max(kept.max(), np.max(unordered))) + 1, -1)
+    where[kept] = np.arange(kept.size)
+    pairs = where[np.asarray(unordered, dtype=int)]
+    pairs = pairs[(pairs >= 0).all(axis=1)]
+    n = sparsity.size1()
+    drop = np.concatenate([pairs[:, 0] * n + pairs[:, 1], pairs[:, 1] * n + pairs[:, 0]])
+    rows, cols = (np.asarray(a, dtype=int) for a in sparsity.get_triplet())
+    keep = ~np.isin(cols * n + rows, drop)
+    return ca.Sparsity.triplet(n, n, rows[keep].tolist(), cols[keep].tolist())
 
 
 class Product:
