@@ -16,7 +16,7 @@ from uturn_ocp.models.blocks import free_speed_loads
 from uturn_ocp.models.free_steady import steady_circle
 from uturn_ocp.ocp import manoeuvre
 
-from helpers import bundled, road as road_of
+from helpers import bundled, jump_weight, road as road_of
 
 HAIRPIN, SKIDPAD, ACCEL = (bundled(n) for n in ("nvf_hairpin", "nvf_skidpad",
                                                   "nvf_acceleration"))
@@ -498,27 +498,20 @@ def test_the_hairpin_solves_with_the_combined_slip_magic_formula():
 
 # --- the control regularisations -----------------------------------------------------------------
 
-def _fixed_mesh_solve(name: str, model: str, N: int, jump_weight: float, monkeypatch):
+def _fixed_mesh_solve(name: str, model: str, N: int, weight: float):
     """The problem's cold solve on its fixed default mesh of N intervals with
-    ``free_speed.JUMP_WEIGHT`` set to ``jump_weight`` (the builds forgotten either side, so
-    no other test sees this NLP)."""
-    from uturn_ocp.ocp import free_speed
+    ``free_speed.JUMP_WEIGHT`` set to ``weight`` (helpers.jump_weight)."""
     from uturn_ocp.solve import nlp
     problem = uo.override(uo.load_problem(bundled(name)), {"transcription.place": False})
-    monkeypatch.setattr(free_speed, "JUMP_WEIGHT", jump_weight)
-    nlp.forget_builds()
-    try:
+    with jump_weight(weight):
         solution = nlp.solve(problem, model, N)
-    finally:
-        nlp.forget_builds()
     assert solution.success, solution.status
     U = solution.w[solution.transcription.index["U"]]  # (N, controls), scaled
     return solution.final_time, np.sum(np.diff(U, axis=0) ** 2, axis=0)
 
 
 @pytest.mark.slow
-def test_the_jump_regularisation_removes_a_chattering_steer_and_moves_no_smooth_optimum(
-        monkeypatch):
+def test_the_jump_regularisation_removes_a_chattering_steer_and_moves_no_smooth_optimum():
     """Without the weight on the control jumps between intervals, the FS EV hairpin's
     bicycle at N = 160 flips its steer rate between intervals (a mesh artefact); with it the
     steer rate's squared jumps fall to a fifth or less, for a time within 3e-4 of itself
@@ -526,11 +519,10 @@ def test_the_jump_regularisation_removes_a_chattering_steer_and_moves_no_smooth_
     time moves by less than 2e-5 of itself."""
     from uturn_ocp.ocp.free_speed import JUMP_WEIGHT
     assert JUMP_WEIGHT > 0
-    T_off, jumps_off = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, 0.0, monkeypatch)
-    T_on, jumps_on = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, JUMP_WEIGHT,
-                                       monkeypatch)
+    T_off, jumps_off = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, 0.0)
+    T_on, jumps_on = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, JUMP_WEIGHT)
     assert jumps_on[0] <= jumps_off[0] / 5, (jumps_on, jumps_off)
     assert abs(T_on - T_off) / T_off < 3e-4
-    T_off, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, 0.0, monkeypatch)
-    T_on, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, JUMP_WEIGHT, monkeypatch)
+    T_off, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, 0.0)
+    T_on, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, JUMP_WEIGHT)
     assert abs(T_on - T_off) / T_off < 2e-5

@@ -12,7 +12,7 @@ from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
 
 from helpers import (assert_matches_finite_differences, bundled, derivatives_of,
-                     finite_difference, run_cli)
+                     finite_difference, jump_weight, run_cli)
 
 N = 20
 LOAD_TRANSFER_KEYS = ("vehicle.cg_height", "vehicle.track_front", "vehicle.track_rear",
@@ -297,7 +297,6 @@ def test_the_order_leaves_out_the_control_jumps_and_keeps_the_band():
     order without the control-jump couplings is about as narrow as on the NLP without the
     jump term (182 against 141, the jumps' own entries included), where following them
     would double it (277)."""
-    from uturn_ocp.ocp import free_speed
     band_order, ordering_pattern = sparse.band_order, sparse.ordering_pattern
 
     kept = np.array([0, 2, 3])  # K's rows 0, 2 and 3, dense: 0, 1 and 2 of the pattern
@@ -326,16 +325,8 @@ def test_the_order_leaves_out_the_control_jumps_and_keeps_the_band():
     problem = uo.override(uo.load_problem(bundled("nvf_hairpin")), {"transcription.place": False})
     tr = nlp.transcription(problem, "four_wheel_free", 40)
     assert tr.ocp.jump_weight > 0
-    U = tr.index["U"]
-    jumps = np.column_stack([U[:-1].ravel(), U[1:].ravel()])
-    with_jumps_ignored, followed = bandwidth(tr, jumps), bandwidth(tr, None)
-    kept_weight = free_speed.JUMP_WEIGHT
-    try:
-        free_speed.JUMP_WEIGHT = 0.0
-        nlp.forget_builds()
+    with_jumps_ignored, followed = bandwidth(tr, tr.jump_pairs()), bandwidth(tr, None)
+    with jump_weight(0.0):
         without = bandwidth(nlp.transcription(problem, "four_wheel_free", 40), None)
-    finally:
-        free_speed.JUMP_WEIGHT = kept_weight
-        nlp.forget_builds()
     assert with_jumps_ignored <= 1.35 * without and followed > 1.4 * with_jumps_ignored, \
         (with_jumps_ignored, without, followed)

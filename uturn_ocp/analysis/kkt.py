@@ -53,7 +53,8 @@ class _Point:
     False: as exact equalities (the fallback where that system is not solvable)."""
     unordered: np.ndarray | None = None
     """(k, 2) variable pairs whose coupling the LU's order does not follow: each control and
-    the next interval's, where the objective weighs their jumps (``sparse.ordering_pattern``)."""
+    the next interval's, where the objective weighs their jumps (``Transcription.jump_pairs``,
+    ``sparse.ordering_pattern``)."""
 
     @classmethod
     def at(cls, tr, w, P, lam_g, lam_x, solver_functions: dict,
@@ -69,9 +70,7 @@ class _Point:
         slack_g = (np.where(lam_g >= 0, ubg - g, g - lbg)
                    + BOUND_RELAX * np.maximum(1.0, np.abs(bound)))
         slack_x = np.where(lam_x >= 0, tr.ubw - w, w - tr.lbw)
-        U = tr.index["U"]
-        jumps = np.column_stack([U[:-1].ravel(), U[1:].ravel()]) if tr.ocp.jump_weight else None
-        return cls(H=H, J=J, unordered=jumps,
+        return cls(H=H, J=J, unordered=tr.jump_pairs(),
                    sigma_g=np.where(equality, 0.0, _ratio(lam_g, slack_g)),
                    sigma_x=_ratio(lam_x, slack_x), equality=equality,
                    fixed=tr.lbw == tr.ubw)

@@ -55,6 +55,14 @@ class Transcription:
     def intervals(self) -> int:
         return self.method.intervals
 
+    def jump_pairs(self) -> np.ndarray | None:
+        """(k, 2) indices in w of each control and the next interval's, whose jumps the
+        objective weighs (``jumps``); None where it does not (``ocp.jump_weight`` 0)."""
+        if not self.ocp.jump_weight:
+            return None
+        U = self.index["U"]
+        return np.column_stack([U[:-1].ravel(), U[1:].ravel()])
+
     # --- the parameter vector ---------------------------------------------------------------
     def parameters(self, problem: Problem, scales: dict,
                    fractions: np.ndarray | None = None) -> np.ndarray:
