@@ -7,8 +7,8 @@ manoeuvre reads (x_m, y_m, w_tr_right_m, w_tr_left_m).
 """
 from __future__ import annotations
 
+import argparse
 import math
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -35,9 +35,12 @@ def points() -> np.ndarray:
     return np.column_stack([x, y, np.full(s.size, WIDTH / 2), np.full(s.size, WIDTH / 2)])
 
 
-def main(argv: list[str]) -> None:
-    out = Path(argv[0]) if argv else Path(__file__).resolve().parents[1] / "uturn_ocp" \
-        / "problems" / "nvf_segment.csv"
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("out", nargs="?", type=Path,
+                        default=Path(__file__).resolve().parents[1] / "uturn_ocp" / "problems"
+                        / "nvf_segment.csv", help="the CSV to write (default: the bundled one)")
+    out = parser.parse_args(argv).out
     rows = ["# x_m,y_m,w_tr_right_m,w_tr_left_m"]
     rows += [",".join(f"{v:.9f}" for v in p) for p in points()]
     out.write_text("\n".join(rows) + "\n")
@@ -45,4 +48,4 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

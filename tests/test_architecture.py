@@ -680,13 +680,16 @@ def test_no_module_branches_on_a_tyre_type_name():
 @pytest.mark.slow
 @pytest.mark.parametrize("script", sorted(p.name for p in (ROOT / "scripts").glob("*.py")
                                           if not p.name.startswith("_")))
-def test_every_script_starts(script):
+def test_every_script_starts(script, tmp_path):
     """Each script imports what it uses from the package and its sibling scripts and answers
-    --help (a refactor that renames what a script imports fails here, not in a benchmark
-    run); one that needs an optional extra (`pip install ".[bench]"`) may say so instead."""
+    --help without writing anything (a refactor that renames what a script imports fails
+    here, not in a benchmark run; a script that took ``--help`` for a file name once wrote
+    one into the checkout); one that needs an optional extra (`pip install ".[bench]"`) may
+    say so instead."""
     import subprocess
     import sys
     proc = subprocess.run([sys.executable, str(ROOT / "scripts" / script), "--help"],
-                          capture_output=True, text=True, timeout=120, cwd=ROOT)
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
     optional = "No module named 'rockit'" in proc.stderr
     assert proc.returncode == 0 or optional, proc.stderr[-600:]
+    assert not any(tmp_path.iterdir()), sorted(p.name for p in tmp_path.iterdir())
