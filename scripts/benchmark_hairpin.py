@@ -15,15 +15,15 @@ target is a cold solve of the default hairpin <= 1 s per model; timings are of t
 now: read them as figures, not as pass/fail.
 
 Then (``targets``; alone with ``--targets-only``) the targets of the free-speed engine, each
-beside the old engine (MUMPS' automatic ordering and 1000 % workspace, no mesh placement)
-timed in the same run: ``solve nvf_hairpin.yaml --verify`` as a user runs it, the certified
-answer per model (the default solve, its limits held on the first mesh, and the placements
-that split the mesh 1, 2 or up to 16 times before they hold, each verified, against the limit
-extrapolated from N = 80/160/320), the cost of N = 160 against N = 40 (medians of the
-repeats, also without the control-jump term, ``free_speed.JUMP_WEIGHT`` 0), the N = 320 solve
-(also without the control jumps, and with the opt-in ``solver.ipopt.residual_ratio_max:
-1e-6``), ``--verify`` of every
-bundled free-speed problem at its default, and the U-turn at N = 40 and 160. Solve times
+beside the old engine (MUMPS' automatic ordering and 1000 % workspace, no mesh placement,
+no control-jump term) timed in the same run: ``solve nvf_hairpin.yaml --verify`` as a user
+runs it, the certified answer per model (the default solve, its limits held on the first
+mesh, and the placements that split the mesh 1, 2 or up to 16 times before they hold, each
+verified, against the limit extrapolated from N = 80/160/320), the cost of N = 160 against
+N = 40 (medians of the repeats, also without the control-jump term,
+``transcription.jump_weight: 0``), the N = 320 solve (also without the control jumps, and
+with the opt-in ``solver.ipopt.residual_ratio_max: 1e-6``), ``--verify`` of every bundled
+free-speed problem at its default, and the U-turn at N = 40 and 160. Solve times
 there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded machine disturbs less
 than the wall clock.
 
@@ -34,7 +34,6 @@ against ``four_wheel_free`` on nvf_roll_hairpin at the same fixed meshes (issue 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
 import os
 import statistics
@@ -47,7 +46,6 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import uturn_ocp as uo  # noqa: E402
 from uturn_ocp.config import bundled_problems  # noqa: E402
 from uturn_ocp.models.registry import FREE_PAIR  # noqa: E402
-from uturn_ocp.ocp import free_speed  # noqa: E402
 from uturn_ocp.report.tables import mesh_steps  # noqa: E402
 from uturn_ocp.solve import nlp  # noqa: E402
 from uturn_ocp.solve.precompile import precompile  # noqa: E402
@@ -96,18 +94,23 @@ def compiled_cache(problem, repeats: int) -> None:
 
 
 OLD_ENGINE = {"solver.ipopt": {"mumps_pivot_order": 7, "mumps_mem_percent": 1000},
-              "transcription.place": False}
+              "transcription.place": False, "transcription.jump_weight": 0.0}
 """The engine before issue 20, as problem settings: MUMPS' automatic ordering and IPOPT's
-1000 % workspace, no mesh placement (the baseline timed beside the current engine); its
-in-process rows also without the control-jump term (``_jump_weight(0.0)``), which the
-``solve`` command's row cannot switch off."""
+1000 % workspace, no mesh placement and no control-jump term (the baseline timed beside the
+current engine)."""
+NO_JUMPS = {"transcription.jump_weight": 0.0}
+"""Today's engine without the control-jump term (docs/hairpin.md §5.1)."""
 
 
 def _cli(args: list[str]) -> tuple[float, int, str]:
-    """(wall [s], exit code, last stdout line) of ``python -m uturn_ocp`` with ``args``."""
+    """(wall [s], exit code, output) of ``python -m uturn_ocp`` with ``args``, as an
+    installed package runs: with its bytecode cached (PYTHONDONTWRITEBYTECODE dropped, which
+    would compile every module again at each start, 0.2 s)."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
     start = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "uturn_ocp", *args], capture_output=True,
-                          text=True, env=dict(os.environ, OMP_NUM_THREADS="1"))
+                          text=True, env=env)
     return time.perf_counter() - start, proc.returncode, proc.stdout + proc.stderr
 
 
@@ -119,23 +122,6 @@ def _sets(settings: dict) -> list[str]:
         else:
             out += ["--set", f"{key}={str(value).lower()}"]
     return out
-
-
-@contextlib.contextmanager
-def _jump_weight(weight: float | None):
-    """The free-speed NLPs built with ``free_speed.JUMP_WEIGHT`` = ``weight`` inside (None:
-    as it is), the builds forgotten either side: the baseline without the control jumps."""
-    if weight is None:
-        yield
-        return
-    kept = free_speed.JUMP_WEIGHT
-    free_speed.JUMP_WEIGHT = weight
-    nlp.forget_builds()
-    try:
-        yield
-    finally:
-        free_speed.JUMP_WEIGHT = kept
-        nlp.forget_builds()
 
 
 def _timed_solve(problem, model: str, N: int) -> tuple[float, int, float]:
@@ -152,7 +138,7 @@ def targets(paths: dict, repeats: int) -> None:
     U-turn's solves, a second or two each, ``repeats`` times interleaved (median and least)."""
     hairpin = paths["nvf_hairpin"]
     print("\n== targets (issue 20); old = MUMPS auto ordering and 1000 % workspace, no "
-          "mesh placement, timed in the same run")
+          "mesh placement, no control jumps, timed in the same run")
     runs = (("now", []), ("splits only", _sets({"transcription.place_splits": SPLITS_ONLY})),
             ("old", _sets(OLD_ENGINE)))
     for label, extra in runs:
@@ -160,7 +146,7 @@ def targets(paths: dict, repeats: int) -> None:
         print(f"solve nvf_hairpin.yaml --verify ({label}): wall {wall:.1f} s, exit {code} "
               f"({'passes' if code == 0 else 'fails'}; target: passes, <= 3 s)", flush=True)
     problem = uo.load_problem(hairpin)
-    old = uo.override(problem, OLD_ENGINE)
+    old, lone_problem = uo.override(problem, OLD_ENGINE), uo.override(problem, NO_JUMPS)
     for model in FREE_PAIR:  # certified: verify passes, T within 0.1 % of the converged limit
         fixed = uo.override(problem, {"transcription.place": False})
         levels = {N: _timed_solve(fixed, model, N)[2] for N in (80, 160, 320)}
@@ -187,11 +173,9 @@ def targets(paths: dict, repeats: int) -> None:
     for model in ("four_wheel_free", "bicycle_free"):
         rows = {label: {40: [], 160: []} for label in ("now", "no jumps", "old")}
         for _ in range(repeats):  # interleaved: the same load on each
-            for label, p, weight in (("now", problem, None), ("no jumps", problem, 0.0),
-                                     ("old", old, 0.0)):
-                with _jump_weight(weight):
-                    for N in (40, 160):
-                        rows[label][N].append(_timed_solve(p, model, N))
+            for label, p in (("now", problem), ("no jumps", lone_problem), ("old", old)):
+                for N in (40, 160):
+                    rows[label][N].append(_timed_solve(p, model, N))
         (now, lone, base) = ({N: (statistics.median(r[0] for r in runs), runs[0][1])
                               for N, runs in rows[label].items()}
                              for label in ("now", "no jumps", "old"))
@@ -207,8 +191,7 @@ def targets(paths: dict, repeats: int) -> None:
     seconds, iterations, T = _timed_solve(problem, "four_wheel_free", 320)
     print(f"hairpin four_wheel_free N = 320: {seconds:.1f} s CPU, {iterations} iterations, "
           f"T {T:.6f} s (target: solves, <= 30 s)", flush=True)
-    with _jump_weight(0.0):
-        s0, i0, T0 = _timed_solve(problem, "four_wheel_free", 320)
+    s0, i0, T0 = _timed_solve(lone_problem, "four_wheel_free", 320)
     print(f"  without the control jumps: {s0:.1f} s CPU ({seconds / s0:.2f}x), {i0} iterations, "
           f"T {T0:.6f} s", flush=True)
     loose = uo.override(problem, {"solver.ipopt": LOOSE_REFINEMENT})

@@ -3,7 +3,6 @@ in this process (``cli.main``, for the fast tier: a subprocess costs a second of
 start and imports), and the bundled problems by name."""
 from __future__ import annotations
 
-import contextlib
 import os
 import subprocess
 import sys
@@ -113,19 +112,3 @@ def assert_matches_finite_differences(solution, s, keys) -> None:
             kkt = s.entries[key].derivatives[out]
             scale = 1e-6 * s.values[out] / s.entries[key].value
             assert abs(kkt - fd[i]) <= 1e-4 * max(abs(fd[i]), scale), (key, out, kkt, fd[i])
-
-
-
-@contextlib.contextmanager
-def jump_weight(weight: float):
-    """The free-speed NLPs built with ``ocp.free_speed.JUMP_WEIGHT`` = ``weight`` inside, the
-    builds forgotten either side, so that no other test sees them."""
-    from uturn_ocp.ocp import free_speed
-    kept = free_speed.JUMP_WEIGHT
-    free_speed.JUMP_WEIGHT = weight
-    nlp.forget_builds()
-    try:
-        yield
-    finally:
-        free_speed.JUMP_WEIGHT = kept
-        nlp.forget_builds()

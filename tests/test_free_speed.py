@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -15,8 +16,9 @@ from uturn_ocp.models import G, TyreModel, registry
 from uturn_ocp.models.blocks import free_speed_loads
 from uturn_ocp.models.free_steady import steady_circle
 from uturn_ocp.ocp import manoeuvre
+from uturn_ocp.ocp.free_speed import JUMP_WEIGHT
 
-from helpers import bundled, jump_weight, road as road_of
+from helpers import bundled, road as road_of
 
 HAIRPIN, SKIDPAD, ACCEL = (bundled(n) for n in ("nvf_hairpin", "nvf_skidpad",
                                                   "nvf_acceleration"))
@@ -105,6 +107,9 @@ def point_mass_time(problem):
     ("manoeuvre.speed", 10.0, ["manoeuvre.speed", "unknown key"]),
     ("manoeuvre.type", "figure_eight", ["manoeuvre.type", "'hairpin'", "'skidpad'"]),
     ("vehicle.powertrain", None, ["vehicle.powertrain", "required", "free speed"]),
+    ("transcription.jump_weight", -1e-5, ["transcription.jump_weight", ">= 0", "<= 0.01"]),
+    ("transcription.jump_weight", 0.1, ["transcription.jump_weight", "<= 0.01", "got 0.1"]),
+    ("transcription.jump_weight", "small", ["transcription.jump_weight", "a number"]),
 ])
 def test_bad_free_speed_input_is_one_line_naming_the_key(key, value, words):
     with pytest.raises(uo.ProblemError) as info:
@@ -498,16 +503,41 @@ def test_the_hairpin_solves_with_the_combined_slip_magic_formula():
 
 # --- the control regularisations -----------------------------------------------------------------
 
-def _fixed_mesh_solve(name: str, model: str, N: int, weight: float):
+def _fixed_mesh_solve(name: str, model: str, N: int, weight: float | None):
     """The problem's cold solve on its fixed default mesh of N intervals with
-    ``free_speed.JUMP_WEIGHT`` set to ``weight`` (helpers.jump_weight)."""
+    ``transcription.jump_weight`` = ``weight`` (None: the manoeuvre's own)."""
     from uturn_ocp.solve import nlp
-    problem = uo.override(uo.load_problem(bundled(name)), {"transcription.place": False})
-    with jump_weight(weight):
-        solution = nlp.solve(problem, model, N)
+    problem = uo.override(uo.load_problem(bundled(name)), {"transcription.place": False,
+                                                             "transcription.jump_weight": weight})
+    solution = nlp.solve(problem, model, N)
     assert solution.success, solution.status
+    assert solution.transcription.ocp.jump_weight == (JUMP_WEIGHT if weight is None else weight)
     U = solution.w[solution.transcription.index["U"]]  # (N, controls), scaled
     return solution.final_time, np.sum(np.diff(U, axis=0) ** 2, axis=0)
+
+
+def test_the_jump_weight_is_the_manoeuvres_unless_the_problem_sets_it():
+    """``transcription.jump_weight`` null leaves each manoeuvre's own weight in its NLP (the
+    free-speed JUMP_WEIGHT, none on the U-turn), a value replaces it (0 switches the term
+    off), and the two are different NLPs: the objective at one point differs by the weight
+    times the summed squared jumps there."""
+    from uturn_ocp.solve import nlp
+    hairpin, uturn = uo.load_problem(HAIRPIN), uo.load_problem()
+    assert nlp.transcription(hairpin, "bicycle_free", 8).ocp.jump_weight == JUMP_WEIGHT
+    assert nlp.transcription(uturn, "bicycle", 8).ocp.jump_weight == 0.0
+    for weight in (0.0, 3e-5):
+        for problem, model in ((hairpin, "bicycle_free"), (uturn, "bicycle")):
+            changed = uo.override(problem, {"transcription.jump_weight": weight})
+            assert nlp.transcription(changed, model, 8).ocp.jump_weight == weight
+    plain = nlp.transcription(uo.override(hairpin, {"transcription.jump_weight": 0.0}),
+                              "bicycle_free", 8)
+    weighted = nlp.transcription(hairpin, "bicycle_free", 8)
+    P, w = nlp.default_start(hairpin, weighted)
+    jumps = float(ca.Function("jumps", [weighted.nlp["x"], weighted.nlp["p"]],
+                              [weighted.jumps])(w, P))
+    assert jumps > 0
+    assert weighted.objective(w, P) - plain.objective(w, P) == pytest.approx(
+        JUMP_WEIGHT * jumps, rel=1e-9)
 
 
 @pytest.mark.slow
@@ -517,12 +547,11 @@ def test_the_jump_regularisation_removes_a_chattering_steer_and_moves_no_smooth_
     steer rate's squared jumps fall to a fifth or less, for a time within 3e-4 of itself
     (slower). On the default four-wheel hairpin at N = 40, whose optimum does not chatter, the
     time moves by less than 2e-5 of itself."""
-    from uturn_ocp.ocp.free_speed import JUMP_WEIGHT
     assert JUMP_WEIGHT > 0
     T_off, jumps_off = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, 0.0)
-    T_on, jumps_on = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, JUMP_WEIGHT)
+    T_on, jumps_on = _fixed_mesh_solve("fs_ev_hairpin", "bicycle_free", 160, None)
     assert jumps_on[0] <= jumps_off[0] / 5, (jumps_on, jumps_off)
     assert abs(T_on - T_off) / T_off < 3e-4
     T_off, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, 0.0)
-    T_on, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, JUMP_WEIGHT)
+    T_on, _ = _fixed_mesh_solve("nvf_hairpin", "four_wheel_free", 40, None)
     assert abs(T_on - T_off) / T_off < 2e-5

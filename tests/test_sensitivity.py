@@ -12,7 +12,7 @@ from uturn_ocp.ocp.uturn import UTurn
 from uturn_ocp.solve import nlp, strategies
 
 from helpers import (assert_matches_finite_differences, bundled, derivatives_of,
-                     finite_difference, jump_weight, run_cli)
+                     finite_difference, run_cli)
 
 N = 20
 LOAD_TRANSFER_KEYS = ("vehicle.cg_height", "vehicle.track_front", "vehicle.track_rear",
@@ -326,7 +326,7 @@ def test_the_order_leaves_out_the_control_jumps_and_keeps_the_band():
     tr = nlp.transcription(problem, "four_wheel_free", 40)
     assert tr.ocp.jump_weight > 0
     with_jumps_ignored, followed = bandwidth(tr, tr.jump_pairs()), bandwidth(tr, None)
-    with jump_weight(0.0):
-        without = bandwidth(nlp.transcription(problem, "four_wheel_free", 40), None)
+    without = bandwidth(nlp.transcription(uo.override(problem, {"transcription.jump_weight": 0}),
+                                          "four_wheel_free", 40), None)
     assert with_jumps_ignored <= 1.35 * without and followed > 1.4 * with_jumps_ignored, \
         (with_jumps_ignored, without, followed)

@@ -298,6 +298,14 @@ class Transcription(_Frozen):
         "mesh-converged time (docs/hairpin.md §5.1); 16 splits only, as the placement did "
         "before holds existed",
     )
+    jump_weight: Optional[Annotated[float, Field(ge=0, le=1e-2)]] = Field(
+        default=None,
+        description="weight of the summed squared jumps of the scaled controls between "
+        "neighbouring intervals, added to the objective (the time in units of its scale) "
+        "[-]: it keeps the controls from chattering between intervals, a mesh artefact that "
+        "also costs iterations on fine meshes; null means the manoeuvre's own: 1e-5 at free "
+        "speed (docs/hairpin.md §5.1), 0 for the U-turn; 0 switches it off",
+    )
 
 
 class Solver(_Frozen):

@@ -2,7 +2,7 @@
 a build of it costs (its memory and build-time estimates)."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ..config.schema import Problem
 from ..models import registry
@@ -31,6 +31,9 @@ class Structure:
     tyre: TyreModel
     manoeuvre: object
     method: DirectCollocation
+    jump_weight: float | None = None
+    """``transcription.jump_weight``: the Ocp's weight on the control jumps (None: the
+    manoeuvre's own, ``Ocp.jump_weight``)."""
 
     @classmethod
     def of(cls, problem: Problem, model: str, intervals: int | None = None) -> "Structure":
@@ -39,10 +42,12 @@ class Structure:
         registry.check_speed(model, structure.speed, structure.name)
         registry.check_requires(model, problem)
         return cls(model, TyreModel.of(problem.tyre), structure,
-                   DirectCollocation(t.scheme, t.degree, intervals or t.intervals))
+                   DirectCollocation(t.scheme, t.degree, intervals or t.intervals),
+                   t.jump_weight)
 
     def ocp(self) -> Ocp:
-        return self.manoeuvre.ocp(registry.build(self.model, self.tyre))
+        ocp = self.manoeuvre.ocp(registry.build(self.model, self.tyre))
+        return ocp if self.jump_weight is None else replace(ocp, jump_weight=self.jump_weight)
 
     def build(self) -> "Transcription":
         return self.method.transcribe(self.ocp())
