@@ -202,6 +202,22 @@ def test_a_hold_keeps_the_limits_between_the_points_at_a_small_and_safe_cost():
     assert first.final_time < held.final_time < 1.001 * first.final_time
 
 
+def test_a_hold_is_solved_with_the_hold_option_set_and_only_lengthens_the_time():
+    """The hold re-solves the same NLP from its own solution with IPOPT's 'hold' option set
+    (the warm set with the adaptive barrier kept out of its monotone mode), and a tightened
+    limit can only lengthen the optimal time."""
+    from uturn_ocp.solve.backends.ipopt import HOLD, OPTION_SETS
+    assert OPTION_SETS["hold"] == {**OPTION_SETS["warm"], **HOLD}
+    problem = uo.override(HAIRPIN, {"transcription.place": False})
+    first = nlp.solve(problem, "bicycle_free", 12)
+    assert first.success
+    backoff = np.full(12, 0.02)
+    held = refinement._hold(problem, "bicycle_free", first, backoff)
+    assert held.success and held.attempts == ("hold",)
+    np.testing.assert_array_equal(held.backoff, backoff)
+    assert held.final_time > first.final_time
+
+
 def test_a_hold_adds_the_excess_and_gives_way_to_a_split_where_it_cannot_help():
     """_held: the excess above LIMIT_TOL is added to the tightening; an interval that would
     need more than HOLD_MAX, a failed re-integration (inf) or an interval the last hold

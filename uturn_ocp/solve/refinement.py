@@ -260,10 +260,11 @@ def _held(result: Solution, excess: np.ndarray,
 
 def _hold(problem: Problem, model: str, previous: Solution, backoff: np.ndarray) -> Solution:
     """The problem on ``previous``'s own mesh with its path limits tightened by ``backoff``,
-    warm from its primal-dual point (the same NLP: no build, no move)."""
+    warm from its primal-dual point (the same NLP: no build, no move; the solver's 'hold'
+    option set)."""
     tr = previous.transcription
     return solve_robust(problem, model, tr.intervals, warm=previous.warm,
-                        fractions=tr.fractions(previous.P), backoff=backoff)
+                        fractions=tr.fractions(previous.P), backoff=backoff, warm_kind="hold")
 
 
 def _resolve(problem: Problem, model: str, previous: Solution, fractions: np.ndarray,

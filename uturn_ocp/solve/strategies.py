@@ -30,18 +30,19 @@ from .nlp import Solution
 def solve_robust(problem: Problem, model: str = "four_wheel", intervals: int | None = None,
                  warm: dict | None = None, fractions: np.ndarray | None = None,
                  start: Start | None = None, first: str = "cold",
-                 backoff: np.ndarray | None = None) -> Solution:
-    """``nlp.solve`` with retries: warm (if a warm start is given), then ``first`` (an option
+                 backoff: np.ndarray | None = None, warm_kind: str = "warm") -> Solution:
+    """``nlp.solve`` with retries: ``warm_kind`` from the warm start (if one is given; 'hold'
+    for the same NLP's own solution with its limits tightened), then ``first`` (an option
     set for the start, e.g. 'guided'), then cold, then the fallback option set; the first
     success is returned, else the last failure. ``attempts`` lists the option sets tried and
     ``iterations``/``solve_time`` add up all attempts. ``fractions`` (the mesh) and
     ``start`` apply to every attempt without a warm start, ``backoff`` (the path limits'
     tightening, ``nlp.solve``) to every attempt."""
-    kinds = tuple(dict.fromkeys((("warm",) if warm else ()) + (first, "cold", "fallback")))
+    kinds = tuple(dict.fromkeys(((warm_kind,) if warm else ()) + (first, "cold", "fallback")))
     tried, iterations, solve_time = [], 0, 0.0
     for kind in kinds:
-        result = nlp.solve(problem, model, intervals, warm if kind == "warm" else None, kind,
-                           fractions, start, backoff)
+        result = nlp.solve(problem, model, intervals, warm if kind == warm_kind else None,
+                           kind, fractions, start, backoff)
         tried.append(kind)
         iterations += max(result.iterations, 0)
         solve_time += result.solve_time

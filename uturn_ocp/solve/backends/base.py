@@ -7,9 +7,11 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-KINDS = ("cold", "warm", "guided", "fallback")
+KINDS = ("cold", "warm", "hold", "guided", "fallback")
 """The kinds of attempt the strategies ask for (``solve.strategies``); every backend has an
-option set for each, which may be another kind's where it has nothing better (it says so)."""
+option set for each, which may be another kind's where it has nothing better (it says so).
+'warm' starts from a converged neighbour's primal-dual point, 'hold' from the same NLP's own
+solution with its path limits tightened (``solve.refinement``'s hold)."""
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,8 @@ OPTION_SETS = {
     "cold": {},
     # a primal start only (no multipliers reach fatrop): a small first barrier keeps it there
     "warm": {"mu_init": 1e-5},
+    # the warm set: fatrop has no adaptive barrier to keep out of a monotone mode
+    "hold": {"mu_init": 1e-5},
     # as IPOPT's guided set: almost no push away from the bounds, so the start's structure stays
     "guided": {"mu_init": 1e-3, "bound_push": 1e-6, "bound_frac": 1e-6},
     # more room from the bounds (fatrop has no other barrier strategy)

@@ -46,13 +46,31 @@ the four-wheel U-turn 2.13 against 3.26 s at N = 160 and 0.53 against 0.49 s at 
 (order 0) was as fast at N = 80-160 and 15 % slower at N = 40."""
 
 
+WARM = {**LIGHT_MUMPS, "warm_start_init_point": "yes", "mu_init": 1e-5,
+        "mu_strategy": "adaptive", "warm_start_bound_push": 1e-6,
+        "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6}
+"""From a converged neighbour: start the barrier small and keep the point (and its
+multipliers) where it is instead of pushing it into the interior."""
+
+HOLD = {"adaptive_mu_globalization": "never-monotone-mode"}
+"""What the hold's option set adds to the warm one. A hold starts from a solution whose
+complementarity is about 1e-9, infeasible by the tightening (up to 0.1 of a limit); the
+adaptive barrier's default globalisation falls back to its monotone mode there with mu fixed
+near 1e-6, where the fraction-to-the-boundary rule cuts the steps to 1e-3 to 5e-2 for a dozen
+iterations. Kept in the free mode, the oracle's small mu takes steps of 0.03 to 0.4 from the
+first iteration. Measured on every bundled problem whose placement holds (the three NVF
+hairpins, the FS EV hairpin, the lane change, the roll and .tir hairpins; both default
+models): 178 against 198 hold iterations, the default four-wheel hairpin's first hold 32
+against 49, no hold more than one iteration slower, the times equal to 3e-9. On the re-solves
+of a split mesh (moved points) the same option took the segment's four-wheel car 602 against
+420 iterations: it stays the hold's alone (docs/log/free_speed.md)."""
+
+
 OPTION_SETS = {
     "cold": dict(LIGHT_MUMPS),
-    # from a converged neighbour: start the barrier small and keep the point (and its
-    # multipliers) where it is instead of pushing it into the interior
-    "warm": {**LIGHT_MUMPS, "warm_start_init_point": "yes", "mu_init": 1e-5,
-             "mu_strategy": "adaptive", "warm_start_bound_push": 1e-6,
-             "warm_start_mult_bound_push": 1e-6, "warm_start_slack_bound_push": 1e-6},
+    "warm": WARM,
+    # the same NLP from its own solution, its path limits tightened (a hold)
+    "hold": {**WARM, **HOLD},
     # a start that already has the wanted structure: a small first barrier and almost no push
     # away from the bounds, so IPOPT stays in the start's basin instead of first moving the
     # point into the interior and forgetting its exit (docs/validation.md §4.1)
@@ -63,16 +81,15 @@ OPTION_SETS = {
 }
 """IPOPT options added to the problem's own ``solver`` settings, per kind of attempt."""
 
-
 FREE_SPEED_MUMPS = {"mumps_scaling": 0}
-"""The free-speed NLPs' linear algebra in the cold, warm and guided option sets: MUMPS without
-its row/column scaling too. Measured by scripts/benchmark_hairpin.py against the scaled
+"""The free-speed NLPs' linear algebra in the cold, warm, hold and guided option sets: MUMPS
+without its row/column scaling too. Measured by scripts/benchmark_hairpin.py against the scaled
 baseline in the same run (every free-speed problem, cold, N = 40, both models): the same
 times to 1e-7 and iterations (one 91 instead of 92), the solves 10-16 % faster; on the U-turn
 no scaling made one solve 30 times slower per iteration (LIGHT_MUMPS)."""
 
 FREE_SPEED = {"cold": {**FREE_SPEED_MUMPS, "mu_strategy": "adaptive"},
-              "warm": FREE_SPEED_MUMPS, "guided": FREE_SPEED_MUMPS}
+              "warm": FREE_SPEED_MUMPS, "hold": FREE_SPEED_MUMPS, "guided": FREE_SPEED_MUMPS}
 """What a free-speed model's option sets add (none to the fallback): FREE_SPEED_MUMPS, and
 for its cold solves IPOPT's adaptive barrier (its quality-function rule, with the default
 globalisation) instead of the monotone Fiacco-McCormick decrease, whose last superlinear step
