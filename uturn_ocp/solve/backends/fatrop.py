@@ -42,12 +42,14 @@ CONSTR_VIOL_TOL = 1e-4
 """Largest constraint violation of a point fatrop calls converged, unless
 ``solver.fatrop.constr_viol_tol`` says otherwise: fatrop's (and IPOPT's) default."""
 
+WARM = {"mu_init": 1e-5}
+"""A primal start only (no multipliers reach fatrop): a small first barrier keeps it there."""
+
 OPTION_SETS = {
     "cold": {},
-    # a primal start only (no multipliers reach fatrop): a small first barrier keeps it there
-    "warm": {"mu_init": 1e-5},
+    "warm": WARM,
     # the warm set: fatrop has no adaptive barrier to keep out of a monotone mode
-    "hold": {"mu_init": 1e-5},
+    "hold": WARM,
     # as IPOPT's guided set: almost no push away from the bounds, so the start's structure stays
     "guided": {"mu_init": 1e-3, "bound_push": 1e-6, "bound_frac": 1e-6},
     # more room from the bounds (fatrop has no other barrier strategy)
