@@ -21,9 +21,10 @@ runs it, the certified answer per model (the default solve, its limits held on t
 mesh, and the placements that split the mesh 1, 2 or up to 16 times before they hold, each
 verified, against the limit extrapolated from N = 80/160/320), the cost of N = 160 against
 N = 40 (medians of the repeats, also without the control-jump term,
-``transcription.jump_weight: 0``), the N = 320 solve (also without the control jumps, and
-with the opt-in ``solver.ipopt.residual_ratio_max: 1e-6``), ``--verify`` of every bundled
-free-speed problem at its default, and the U-turn at N = 40 and 160. Solve times
+``transcription.jump_weight: 0``, and with the opt-in ``transcription.quadrature``), the
+N = 320 solve (also without the control jumps, with the quadrature, and with the opt-in
+``solver.ipopt.residual_ratio_max: 1e-6``), ``--verify`` of every bundled free-speed problem
+at its default, and the U-turn at N = 40 and 160 (also with the quadrature). Solve times
 there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded machine disturbs less
 than the wall clock.
 
@@ -100,6 +101,9 @@ OLD_ENGINE = {"solver.ipopt": {"mumps_pivot_order": 7, "mumps_mem_percent": 1000
 current engine)."""
 NO_JUMPS = {"transcription.jump_weight": 0.0}
 """Today's engine without the control-jump term (docs/hairpin.md §5.1)."""
+QUADRATURE = {"transcription.quadrature": True}
+"""Today's engine with the states nothing reads integrated by quadrature (opt-in,
+docs/hairpin.md §5.1)."""
 
 
 def _cli(args: list[str]) -> tuple[float, int, str]:
@@ -147,6 +151,7 @@ def targets(paths: dict, repeats: int) -> None:
               f"({'passes' if code == 0 else 'fails'}; target: passes, <= 3 s)", flush=True)
     problem = uo.load_problem(hairpin)
     old, lone_problem = uo.override(problem, OLD_ENGINE), uo.override(problem, NO_JUMPS)
+    quad_problem = uo.override(problem, QUADRATURE)
     for model in FREE_PAIR:  # certified: verify passes, T within 0.1 % of the converged limit
         fixed = uo.override(problem, {"transcription.place": False})
         levels = {N: _timed_solve(fixed, model, N)[2] for N in (80, 160, 320)}
@@ -171,14 +176,14 @@ def targets(paths: dict, repeats: int) -> None:
                   f"{check.status}); T {r.final_time:.6f} s: {100 * gap:+.3f} % (certified: "
                   "passes, within 0.1 %, <= 10 s)", flush=True)
     for model in ("four_wheel_free", "bicycle_free"):
-        rows = {label: {40: [], 160: []} for label in ("now", "no jumps", "old")}
+        labels = ("now", "no jumps", "old", "quadrature")
+        rows = {label: {40: [], 160: []} for label in labels}
         for _ in range(repeats):  # interleaved: the same load on each
-            for label, p in (("now", problem), ("no jumps", lone_problem), ("old", old)):
+            for label, p in zip(labels, (problem, lone_problem, old, quad_problem)):
                 for N in (40, 160):
                     rows[label][N].append(_timed_solve(p, model, N))
-        (now, lone, base) = ({N: (statistics.median(r[0] for r in runs), runs[0][1])
-                              for N, runs in rows[label].items()}
-                             for label in ("now", "no jumps", "old"))
+        (now, lone, base, quad) = ({N: (statistics.median(r[0] for r in runs), runs[0][1])
+                                    for N, runs in rows[label].items()} for label in labels)
         print(f"hairpin {model}, cold, N = 160 against N = 40 (CPU, medians of {repeats}): "
               f"{now[160][0]:.2f} / {now[40][0]:.2f} s = {now[160][0] / now[40][0]:.2f}x, "
               f"iterations {now[160][1]} / {now[40][1]} = {now[160][1] / now[40][1]:.2f}x "
@@ -186,14 +191,19 @@ def targets(paths: dict, repeats: int) -> None:
               f"{lone[160][0] / lone[40][0]:.2f}x, {lone[160][1]} / {lone[40][1]} iterations; "
               f"old: {base[160][0]:.2f} / {base[40][0]:.2f} s = "
               f"{base[160][0] / base[40][0]:.2f}x, {base[160][1]} / {base[40][1]} iterations; "
-              f"N = 160 now {now[160][0] / base[160][0]:.2f}x the old time; target <= 4.5x, "
-              "<= 1.3x)", flush=True)
+              f"N = 160 now {now[160][0] / base[160][0]:.2f}x the old time; with "
+              f"transcription.quadrature: {quad[160][0]:.2f} / {quad[40][0]:.2f} s = "
+              f"{quad[160][0] / quad[40][0]:.2f}x, {quad[160][1]} / {quad[40][1]} iterations; "
+              "target <= 4.5x, <= 1.3x)", flush=True)
     seconds, iterations, T = _timed_solve(problem, "four_wheel_free", 320)
     print(f"hairpin four_wheel_free N = 320: {seconds:.1f} s CPU, {iterations} iterations, "
           f"T {T:.6f} s (target: solves, <= 30 s)", flush=True)
     s0, i0, T0 = _timed_solve(lone_problem, "four_wheel_free", 320)
     print(f"  without the control jumps: {s0:.1f} s CPU ({seconds / s0:.2f}x), {i0} iterations, "
           f"T {T0:.6f} s", flush=True)
+    s1, i1, T1 = _timed_solve(quad_problem, "four_wheel_free", 320)
+    print(f"  with transcription.quadrature: {s1:.1f} s CPU ({s1 / seconds:.2f}x), {i1} "
+          f"iterations, T {T1:.6f} s", flush=True)
     loose = uo.override(problem, {"solver.ipopt": LOOSE_REFINEMENT})
     s2, i2, T2 = _timed_solve(loose, "four_wheel_free", 320)
     print(f"  with solver.ipopt {LOOSE_REFINEMENT}: {s2:.1f} s CPU ({s2 / seconds:.2f}x), "
@@ -210,19 +220,25 @@ def targets(paths: dict, repeats: int) -> None:
 
 def uturn(repeats: int) -> None:
     """The U-turn target: the four-wheel NVF U-turn cold at N = 40 and 160, ``repeats`` times
-    interleaved with the old engine (a second or two each: the median and the least)."""
+    interleaved with the old engine and with ``transcription.quadrature`` (a second or two
+    each: the median and the least)."""
     nvf = uo.load_problem()
     old_uturn = uo.override(nvf, {"solver.ipopt": OLD_ENGINE["solver.ipopt"]})
+    quad_uturn = uo.override(nvf, QUADRATURE)
     for N in (40, 160):
-        now, base = [], []
+        now, base, quad = [], [], []
         for _ in range(repeats):
             now.append(_timed_solve(nvf, "four_wheel", N))
             base.append(_timed_solve(old_uturn, "four_wheel", N))
-        t_now, t_base = (statistics.median(r[0] for r in runs) for runs in (now, base))
+            quad.append(_timed_solve(quad_uturn, "four_wheel", N))
+        t_now, t_base, t_quad = (statistics.median(r[0] for r in runs)
+                                 for runs in (now, base, quad))
         print(f"U-turn four_wheel N = {N}: {t_now:.2f} s CPU (median of {repeats}, least "
               f"{min(r[0] for r in now):.2f} s), {now[0][1]} iterations (old {t_base:.2f} s, "
-              f"{base[0][1]} iterations: {t_now / t_base:.2f}x; target: no slower at N = 40, "
-              "<= 1.5 s at N = 160)", flush=True)
+              f"{base[0][1]} iterations: {t_now / t_base:.2f}x; with transcription.quadrature "
+              f"{t_quad:.2f} s, {quad[0][1]} iterations, T {quad[0][2]:.6f} against "
+              f"{now[0][2]:.6f} s; target: no slower at N = 40, <= 1.5 s at N = 160)",
+              flush=True)
 
 
 ROLL_PAIR = ("four_wheel_free", "four_wheel_roll_free")

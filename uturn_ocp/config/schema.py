@@ -301,11 +301,13 @@ class Transcription(_Frozen):
     jump_weight: Optional[Annotated[float, Field(ge=0, le=1e-2)]] = Field(
         default=None,
         description="weight of the summed squared jumps of the scaled controls between "
-        "neighbouring intervals, added to the objective (the time in units of its scale) "
-        "[-]: it keeps the controls from chattering between intervals, a mesh artefact that "
-        "also costs iterations on fine meshes; null means the manoeuvre's own: 1e-5 at free "
-        "speed (docs/hairpin.md §5.1), 0 for the U-turn; 0 switches it off",
+        "neighbouring intervals, added to the objective (the time in units of its scale) [-]: "
+        "no chattering controls, which cost iterations on fine meshes; null means the "
+        "manoeuvre's own: 1e-5 at free speed (docs/hairpin.md §5.1), 0 for the U-turn",
     )
+    quadrature: bool = Field(default=False, description="integrate the states no row reads "
+        "(free speed: s and t; U-turn: x and y) by the collocation quadrature: a smaller NLP, "
+        "the same problem, faster on fine meshes (docs/hairpin.md §5.1) [-]")
 
 
 class Solver(_Frozen):

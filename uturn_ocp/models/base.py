@@ -26,8 +26,10 @@ from .suspension import front_share
 from .tyres import TyreModel, relaxation
 
 STATES = Layout.of(
-    Entry("x", "m", "CG position along the initial heading", nominal=10.0, pose=True),
-    Entry("y", "m", "CG position to the left of the initial heading", nominal=10.0, pose=True),
+    Entry("x", "m", "CG position along the initial heading", nominal=10.0, pose=True,
+          quadrature=True),
+    Entry("y", "m", "CG position to the left of the initial heading", nominal=10.0, pose=True,
+          quadrature=True),
     Entry("psi", "rad", "yaw angle", nominal=math.pi, pose=True),
     Entry("beta", "rad", "sideslip angle of the CG velocity", nominal=0.05, straight=True),
     Entry("r", "rad/s", "yaw rate", nominal=1.0, straight=True),

@@ -31,7 +31,8 @@ from .layout import Entry, Layout
 from .tyres import TyreModel, longitudinal_ratio
 
 STATES = Layout.of(
-    Entry("s", "m", "distance along the road centre line (the independent variable)"),
+    Entry("s", "m", "distance along the road centre line (the independent variable)",
+          quadrature=True),
     Entry("n", "m", "lateral offset of the CG from the centre line, to the left"),
     Entry("xi", "rad", "heading of the car relative to the road"),
     Entry("V", "m/s", "speed of the CG"),
@@ -42,7 +43,7 @@ STATES = Layout.of(
           label="drive_force"),
     Entry("F_brake", "N", "total brake force at the four wheels", limit="F_brake_max",
           label="brake_force"),
-    Entry("t", "s", "time since the entry line"),
+    Entry("t", "s", "time since the entry line", quadrature=True),
 )
 CONTROLS = Layout.of(
     Entry("delta_rate", "rad/s", "road-wheel steer rate", limit="delta_rate_max",

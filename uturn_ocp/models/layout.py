@@ -45,6 +45,11 @@ class Entry:
     straight: bool = False
     """States: one that straight running is, 0 there (the sideslip, the yaw rate, the steer):
     a straight exit requires it 0 at the end, so that the car leaves running straight."""
+    quadrature: bool = False
+    """States: one that no equation or limit depends on, only its own derivative (distance and
+    time along a road): the transcription integrates it by the collocation quadrature from the
+    other states, a decision variable at the interval boundaries only
+    (``transcription.interval``)."""
     source: str | None = None
     """Parameters: the YAML key path of the value (``vehicle.mass``)."""
     derive: Callable[[Any], Any] | None = None

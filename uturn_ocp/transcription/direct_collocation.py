@@ -36,11 +36,14 @@ from .transcription import Transcription
 @dataclass(frozen=True)
 class DirectCollocation:
     """Collocation of ``degree`` points per interval (``scheme`` radau or legendre) on
-    ``intervals`` intervals whose lengths are NLP parameters (fractions of the horizon)."""
+    ``intervals`` intervals whose lengths are NLP parameters (fractions of the horizon);
+    ``quadrature``: the states nothing reads integrated by quadrature
+    (:func:`~.interval.interval_function`)."""
 
     scheme: str = "radau"
     degree: int = 4
     intervals: int = 40
+    quadrature: bool = False
 
     def transcribe(self, ocp: Ocp) -> "Transcription":
         return _transcribe(self, ocp)
@@ -105,6 +108,12 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
                     lo, hi = ocp.signs[e.name]
                     lbw[index[block][..., i]] = np.maximum(lbw[index[block][..., i]], lo)
                     ubw[index[block][..., i]] = np.minimum(ubw[index[block][..., i]], hi)
+    # a quadrature state's collocation-point entries are placeholders no row depends on
+    # (interval.interval_function): fixed, so that IPOPT removes them from its KKT system
+    # (fixed_variable_treatment make_parameter); Transcription.nodes gives their values
+    interval = interval_function(method, ocp, colloc, P_layout)
+    for k in interval.quadrature_states:
+        lbw[index["Xc"][..., k]] = ubw[index["Xc"][..., k]] = 0.0
     for node, values in ((0, ocp.initial), (N, ocp.final)):
         for name in values:
             lbw[index["X"][node, model.x.index(name)]] = 0
@@ -113,16 +122,15 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     # every interval through ONE interval Function, mapped over the N intervals: evaluated on
     # the SX symbols of w and P, the map inlines into the same SX NLP (same variables, rows and
     # values) as a loop over the intervals, in a fraction of the Python graph-building time
-    interval, lo_k, hi_k = interval_function(method, ocp, colloc, P_layout)
     T_in = ca.repmat(T_scaled, 1, N) if ocp.horizon.free else ca.SX(0, N)
     G_in = ca.repmat(ca.vertcat(*globals_.values()), 1, N) if globals_ else ca.SX(0, N)
     X = _columns(w, index["X"])
     road = road_data.per_interval(q, ocp, d, N)  # (d, N) per road entry
-    g_k, effort_k = interval.map(N, "serial")(
+    g_k, effort_k = interval.function.map(N, "serial")(
         X[:, :N], X[:, 1:], _columns(w, index["Xc"]), _columns(w, index["U"]),
         _columns(w, index["Z"]), T_in, G_in, ca.vertcat(q["mesh_fractions"].T, *road),
         ca.repmat(P, 1, N))
-    g, lbg, ubg = [ca.vec(g_k)], [np.tile(lo_k, N)], [np.tile(hi_k, N)]
+    g, lbg, ubg = [ca.vec(g_k)], [np.tile(interval.lower, N)], [np.tile(interval.upper, N)]
 
     def add(constraints) -> int:
         count = 0
@@ -143,7 +151,7 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
         column = ca.vertcat(*[block[:, k_int] for block in road])
         return {**q, **road_data.between(column, ocp, d, colloc.tau[1:], tau)}
 
-    row_counts = {"interval": interval.size1_out(0),
+    row_counts = {"interval": interval.function.size1_out(0),
                   "terminal": add(ocp.terminal(model.x.split(X_of(index["X"][N])), globals_,
                                                at_node(N))),
                   "initial": add(ocp.initial_constraints(model.x.split(X_of(index["X"][0])),
@@ -163,7 +171,8 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     nlp = {"x": w, "p": P, "f": objective, "g": ca.vertcat(*g)}
     return Transcription(ocp, method, colloc, P_layout, index, nlp, lbw, ubw,
                          np.concatenate(lbg).astype(float), np.concatenate(ubg).astype(float),
-                         interval, ca.SX(mayer), row_counts, ca.SX(jumps))
+                         interval.function, ca.SX(mayer), row_counts, ca.SX(jumps),
+                         interval.quadrature, interval.quadrature_states)
 
 
 def control_jumps(before: ca.SX, after: ca.SX) -> ca.SX:

@@ -65,12 +65,12 @@ def move(tr_from, solution: dict, tr_to, P_to: np.ndarray) -> dict:
 
     # rows of g
     lg = np.zeros(tr_to.lbg.size)
-    nx = tr_from.model.x.size
+    nc = tr_from.collocated
     (points_old, continuity_old), (points_new, continuity_new) = \
         tr_from.interval_rows(), tr_to.interval_rows()
-    colloc, points = lam_g[points_old[..., :nx]], lam_g[points_old[..., nx:]]
-    lg[points_new[..., :nx]] = new.from_value(old.value(colloc, weights), weights)
-    lg[points_new[..., nx:]] = new.from_density(old.density(points, weights), weights)
+    colloc, points = lam_g[points_old[..., :nc]], lam_g[points_old[..., nc:]]
+    lg[points_new[..., :nc]] = new.from_value(old.value(colloc, weights), weights)
+    lg[points_new[..., nc:]] = new.from_density(old.density(points, weights), weights)
     lg[continuity_new] = _interp(new.t_mesh[1:], old.t_mesh[1:], lam_g[continuity_old])
     counts = tr_from.row_counts
     fixed = counts["terminal"] + counts["initial"]

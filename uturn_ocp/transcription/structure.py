@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+from ..config.errors import ProblemError
 from ..config.schema import Problem
 from ..models import registry
 from ..models.layout import Layout
@@ -41,8 +42,13 @@ class Structure:
         structure = manoeuvre(problem)
         registry.check_speed(model, structure.speed, structure.name)
         registry.check_requires(model, problem)
+        if t.quadrature and problem.solver.backend == "fatrop":
+            raise ProblemError("transcription.quadrature", True,
+                               "must be false with solver.backend fatrop (its stage-ordered "
+                               "NLP collocates every state)")
         return cls(model, TyreModel.of(problem.tyre), structure,
-                   DirectCollocation(t.scheme, t.degree, intervals or t.intervals),
+                   DirectCollocation(t.scheme, t.degree, intervals or t.intervals,
+                                     t.quadrature),
                    t.jump_weight)
 
     def ocp(self) -> Ocp:

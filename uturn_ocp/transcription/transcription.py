@@ -13,7 +13,7 @@ import numpy as np
 from ..config.schema import Problem
 from ..models.layout import Layout
 from ..ocp.base import Ocp, Start
-from . import road_data
+from . import quadrature, road_data
 from .collocation import Collocation
 from .kkt_functions import KktFunctions
 from .mesh import graded
@@ -46,6 +46,11 @@ class Transcription:
     jumps: ca.SX | None = field(default=None, repr=False)
     """The sum of the squared jumps of the scaled controls between neighbouring intervals
     (``direct_collocation.control_jumps``), in the NLP's f with ``ocp.jump_weight``."""
+    quadrature: ca.Function | None = field(default=None, repr=False)
+    """The quadrature states at the collocation points of one interval, whose entries of w are
+    placeholders (:func:`.interval.interval_function`); None without quadrature states."""
+    quadrature_states: tuple = ()
+    """Indices of the states integrated by quadrature (``Interval.quadrature_states``)."""
 
     @property
     def model(self):
@@ -54,6 +59,11 @@ class Transcription:
     @property
     def intervals(self) -> int:
         return self.method.intervals
+
+    @property
+    def collocated(self) -> int:
+        """How many states have collocation equations (all but the quadrature states)."""
+        return self.model.x.size - len(self.quadrature_states)
 
     def jump_pairs(self) -> np.ndarray | None:
         """(k, 2) indices in w of each control and the next interval's, whose jumps the
@@ -140,8 +150,8 @@ class Transcription:
     def interval_rows(self) -> tuple[np.ndarray, np.ndarray]:
         """Where the interval rows sit in g, the N blocks that come first: (per collocation
         point (N, d, m), continuity (N, nx)) row indices (``interval.interval_function``'s
-        rows: per point the collocation equations, the algebraic equations, h and the
-        manoeuvre's path rows; continuity last)."""
+        rows: per point the collocation equations (:attr:`collocated`), the algebraic
+        equations, h and the manoeuvre's path rows; continuity last)."""
         N, nx = self.intervals, self.model.x.size
         rows = np.arange(N * self.row_counts["interval"]).reshape(N, -1)
         return rows[:, :-nx].reshape(N, self.method.degree, -1), rows[:, -nx:]
@@ -150,7 +160,7 @@ class Transcription:
         """Where the model's path limits ``h`` sit in g: (N, d, nh) row indices, interval after
         interval, collocation point after point (:meth:`interval_rows`)."""
         m = self.model
-        first = m.x.size + m.z.size
+        first = self.collocated + m.z.size
         return self.interval_rows()[0][..., first:first + m.h_bounds[0].size]
 
     def bounds(self, backoff: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -258,6 +268,9 @@ class Transcription:
         v = self.values(P)
         out = {"X": w[idx["X"]] * sx, "Xc": w[idx["Xc"]] * sx, "U": w[idx["U"]] * su,
                "Z": w[idx["Z"]] * sz, "T": self.horizon(P, w)}
+        if self.quadrature_states:  # the placeholders' values
+            quad = list(self.quadrature_states)
+            out["Xc"][..., quad] = quadrature.points(self, w, P) * sx[quad]
         for g in self.ocp.globals.names:
             out[g] = float(w[idx[g]][0]) * v[f"scale_{g}"]
         return out
@@ -355,6 +368,11 @@ class Transcription:
             scale = self.ocp.scaled_by(self.model.x)[i]
             rows = self.sample_index()[:, i]
             weight = np.broadcast_to(np.asarray(weight, float), rows.shape)
+            if i in self.quadrature_states:  # through the quadrature at the placeholders
+                held = np.isin(rows, self.index["Xc"][..., i])
+                qw, qP = quadrature.gradient(self, rows[held], weight[held] * v[scale], w, P)
+                gw, gP = gw + qw, gP + qP
+                rows, weight = rows[~held], weight[~held]
             np.add.at(gw, rows, weight * v[scale])
             if self.model.x.entry(column).limit is not None:
                 gP[self.P.index(scale)] += float(weight @ np.asarray(w, float)[rows])
