@@ -29,7 +29,7 @@ from ..models.layout import Entry, Layout
 from ..ocp.base import Ocp
 from . import road_data
 from .collocation import coefficients
-from .interval import _columns, interval_function
+from .interval import _columns, interval_function, mapped_inputs
 from .transcription import Transcription
 
 
@@ -122,14 +122,10 @@ def _transcribe(method: DirectCollocation, ocp: Ocp) -> Transcription:
     # every interval through ONE interval Function, mapped over the N intervals: evaluated on
     # the SX symbols of w and P, the map inlines into the same SX NLP (same variables, rows and
     # values) as a loop over the intervals, in a fraction of the Python graph-building time
-    T_in = ca.repmat(T_scaled, 1, N) if ocp.horizon.free else ca.SX(0, N)
-    G_in = ca.repmat(ca.vertcat(*globals_.values()), 1, N) if globals_ else ca.SX(0, N)
-    X = _columns(w, index["X"])
     road = road_data.per_interval(q, ocp, d, N)  # (d, N) per road entry
-    g_k, effort_k = interval.function.map(N, "serial")(
-        X[:, :N], X[:, 1:], _columns(w, index["Xc"]), _columns(w, index["U"]),
-        _columns(w, index["Z"]), T_in, G_in, ca.vertcat(q["mesh_fractions"].T, *road),
-        ca.repmat(P, 1, N))
+    out = interval.function.map(N, "serial")(**mapped_inputs(
+        w, P, index, ocp, ca.vertcat(q["mesh_fractions"].T, *road)))
+    g_k, effort_k = out["g"], out["effort"]
     g, lbg, ubg = [ca.vec(g_k)], [np.tile(interval.lower, N)], [np.tile(interval.upper, N)]
 
     def add(constraints) -> int:

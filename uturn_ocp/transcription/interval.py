@@ -27,6 +27,22 @@ def _columns(w: ca.SX, index: np.ndarray) -> ca.SX:
     return ca.reshape(w[first:first + n], n // rows, rows)
 
 
+def mapped_inputs(w: ca.SX, P: ca.SX, index: dict, ocp: Ocp, data: ca.SX) -> dict:
+    """The inputs of the interval Function for all N intervals at once, one column per
+    interval, by input name (for ``Function.map(N)``): the blocks of the decision vector
+    ``w`` laid out by ``index``, the horizon and the globals repeated, the intervals' ``data``
+    (``Transcription.interval_data``) and ``P`` repeated."""
+    N = index["U"].shape[0]
+    X = _columns(w, index["X"])
+    names = ocp.globals.names
+    return {"X0": X[:, :N], "X1": X[:, 1:], "Xc": _columns(w, index["Xc"]),
+            "U": _columns(w, index["U"]), "Z": _columns(w, index["Z"]),
+            "T": ca.repmat(w[index["T"][0]], 1, N) if ocp.horizon.free else ca.SX(0, N),
+            "G": ca.repmat(ca.vertcat(*[w[index[g][0]] for g in names]), 1, N) if names
+            else ca.SX(0, N),
+            "data": data, "P": ca.repmat(P, 1, N)}
+
+
 class Interval(NamedTuple):
     """One interval's rows (:func:`interval_function`)."""
 

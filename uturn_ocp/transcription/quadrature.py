@@ -12,7 +12,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .interval import _columns
+from .interval import mapped_inputs
 
 
 def points(tr, w: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -30,12 +30,13 @@ def gradient(tr, rows: np.ndarray, weights: np.ndarray, w: np.ndarray,
              P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(dy/dw, dy/dP) of y = sum_r weights[r] * w[rows[r]] where ``rows`` are placeholders:
     the weights carried through the quadrature to the variables and parameters it reads."""
+    held = placeholders(tr).ravel()
     where = np.full(tr.lbw.size, -1)
-    where[placeholders(tr).ravel()] = np.arange(placeholders(tr).size)
+    where[held] = np.arange(held.size)
     position = where[np.asarray(rows)]
     if np.any(position < 0):
         raise ValueError("rows must be placeholders of quadrature states")
-    seed = np.zeros(placeholders(tr).size)
+    seed = np.zeros(held.size)
     np.add.at(seed, position, weights)
     dw, dP = _jacobians(tr)(np.asarray(w, float), np.asarray(P, float))
     return (np.asarray(ca.mtimes(seed.reshape(1, -1), dw)).ravel(),
@@ -47,14 +48,9 @@ def _function(tr) -> ca.Function:
     of :func:`points`; built on first use and kept with the transcription."""
     if "_quadrature" not in tr.__dict__:
         w, P = tr.nlp["x"], tr.nlp["p"]
-        idx, N, ocp = tr.index, tr.intervals, tr.ocp
-        T = ca.repmat(w[idx["T"][0]], 1, N) if ocp.horizon.free else ca.SX(0, N)
-        G = ca.repmat(ca.vertcat(*[w[idx[g][0]] for g in ocp.globals.names]), 1, N) \
-            if ocp.globals.names else ca.SX(0, N)
-        X = _columns(w, idx["X"])
-        Xq = tr.quadrature.map(N, "serial")(
-            X[:, :N], _columns(w, idx["Xc"]), _columns(w, idx["U"]), _columns(w, idx["Z"]),
-            T, G, tr.interval_data(P), ca.repmat(P, 1, N))
+        inputs = mapped_inputs(w, P, tr.index, tr.ocp, tr.interval_data(P))
+        del inputs["X1"]
+        Xq = tr.quadrature.map(tr.intervals, "serial")(**inputs)["Xq"]
         tr.__dict__["_quadrature"] = ca.Function("quadrature_points", [w, P], [ca.vec(Xq)])
     return tr.__dict__["_quadrature"]
 
