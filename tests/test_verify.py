@@ -10,7 +10,7 @@ from uturn_ocp.analysis import integrate, verify
 from uturn_ocp.models import TyreModel, build
 from uturn_ocp.output import jsonable
 
-from helpers import run
+from helpers import bundled, run
 NVF = uo.load_problem()
 DEFAULT = NVF.transcription.intervals
 COARSE, FINE = 5, 2 * DEFAULT
@@ -151,3 +151,50 @@ def test_a_limit_excess_is_located_by_time_and_entry():
     assert out["wheel_load"][:3] == pytest.approx((7.0, 300.0 * 9.81, 1.0), rel=1e-3)
     assert out["wheel_load"][3] == "fr tyre"
     assert out["steer"][2:] == (0.0, "")            # one entry: no part named
+
+
+def test_solve_and_verify_reintegrates_a_placed_solution_once(monkeypatch):
+    """``solve_and_verify`` (what ``solve --verify`` runs) gives the Result of
+    ``solve_models`` and the Verification of ``verify``, and re-integrates the final
+    solution once: the mesh placement's last check and the verification share it (the
+    skidpad's placement checks its first solve, which holds). Without the shared
+    re-integration, ``verify`` integrates it again, to the same Verification."""
+    skidpad = uo.override(uo.load_problem(bundled("nvf_skidpad")),
+                          {"transcription.intervals": 10})
+    calls = []
+    real = verify.simulate
+    monkeypatch.setattr(verify, "simulate", lambda *a, **k: calls.append(1) or real(*a, **k))
+    results, checks = uo.solve_and_verify(skidpad, ["four_wheel_free"])
+    result, fused = results["four_wheel_free"], checks["four_wheel_free"]
+    assert result.refinement["kind"] == "placement" and len(result.refinement["steps"]) == 1
+    assert len(calls) == 1 and fused.passed
+    verify._last_run.clear()
+    again = verify.verify(result, skidpad)
+    assert len(calls) == 2
+    assert jsonable(again.as_dict()) == jsonable(fused.as_dict())
+    alone = uo.solve_models(skidpad, ["four_wheel_free"])["four_wheel_free"]
+    assert alone.final_time == result.final_time and alone.iterations == result.iterations
+
+
+def test_a_model_whose_process_dies_under_solve_and_verify_is_a_status(monkeypatch):
+    """A model's forked process killed without a word (SIGKILL, as the out-of-memory killer
+    would) gives that model a failed Result (``worker_died``) and a 'not_verified'
+    Verification; the other model is solved and verified."""
+    import os
+    import signal
+
+    from uturn_ocp import workflows
+    skidpad = uo.override(uo.load_problem(bundled("nvf_skidpad")),
+                          {"transcription.intervals": 10})
+    real = workflows._solve_model
+
+    def dies_on_four_wheel(problem, model, *rest):
+        if model == "four_wheel_free":
+            os.kill(os.getpid(), signal.SIGKILL)
+        return real(problem, model, *rest)
+
+    monkeypatch.setattr(workflows, "_solve_model", dies_on_four_wheel)
+    results, checks = uo.solve_and_verify(skidpad, jobs=2)
+    assert results["four_wheel_free"].status == workflows.WORKER_DIED
+    assert checks["four_wheel_free"].status == "not_verified"
+    assert results["bicycle_free"].success and checks["bicycle_free"].passed

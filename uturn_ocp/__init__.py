@@ -16,8 +16,8 @@ from .config import ArgumentError, Problem, ProblemError, bundled_problems, defa
 from .models import PAIR
 from .report import report
 from .studies import Axis, SweepResult
-from .workflows import (load_problem, override, run_sweep, solve, solve_models, solve_robust,
-                        verify, verify_all)
+from .workflows import (load_problem, override, run_sweep, solve, solve_and_verify,
+                        solve_models, solve_robust, verify, verify_all)
 
 MODELS = PAIR
 """The paper's two models, ``("bicycle", "four_wheel")`` (``models.registry`` lists every
@@ -25,6 +25,7 @@ registered model)."""
 
 __all__ = ["load_problem", "override", "bundled_problems", "default_path", "Problem",
            "ProblemError", "ArgumentError", "Result", "radius_ratio", "report", "MODELS",
-           "solve", "solve_robust", "solve_models", "verify", "verify_all", "Axis",
+           "solve", "solve_robust", "solve_models", "solve_and_verify", "verify", "verify_all",
+           "Axis",
            "SweepResult", "run_sweep"]
 from .version import __version__  # noqa: E402

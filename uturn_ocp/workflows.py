@@ -26,7 +26,7 @@ from .studies import run as run_sweep
 from .studies.executors import side_by_side
 
 __all__ = ["load_problem", "override", "solve", "solve_robust", "solve_models",
-           "default_models", "verify", "verify_all", "run_sweep"]
+           "solve_and_verify", "default_models", "verify", "verify_all", "run_sweep"]
 
 
 def load_problem(path: str | Path | None = None,
@@ -99,14 +99,24 @@ def solve_models(problem: Problem, models=None, intervals: int | None = None,
     solve side by side in up to that many forked processes (``studies.executors.
     side_by_side``; the same results, and this process's NLP caches stay as they were).
     """
-    refine = problem.transcription.refine if refine is None else refine
-    models = default_models(problem) if models is None else models
-    strategies.check_starts(starts)
-    for m in models:  # bad input is refused here, before any model is solved
-        registry.info(m)
-        nlp.check_resources(Structure.of(problem, m, intervals), problem.solver.max_wall_time)
-    tasks = [(problem, m, starts, intervals, refine, sensitivities) for m in models]
+    models, tasks = _model_tasks(problem, models, intervals, starts, refine, sensitivities)
     return dict(zip(models, side_by_side(_solve_model, tasks, jobs, lost=_lost)))
+
+
+def solve_and_verify(problem: Problem, models=None, intervals: int | None = None,
+                     starts: int = strategies.DEFAULT_STARTS, refine: bool | None = None,
+                     sensitivities: bool = False, jobs: int = 1,
+                     **options) -> tuple[dict, dict]:
+    """(:func:`solve_models`' {model name: Result}, :func:`verify_all`'s {model name:
+    Verification}) in one pass: each model is verified (``options`` as
+    ``analysis.verify.verify``) in the process that solved it, right after its solve, where
+    its NLP is built and the mesh placement's last re-integration of the same solution is
+    at hand, instead of in a second round of processes that build and integrate again. The
+    same Results and Verifications as the two calls."""
+    models, tasks = _model_tasks(problem, models, intervals, starts, refine, sensitivities)
+    pairs = side_by_side(partial(_solve_and_verify, options), tasks, jobs,
+                         lost=partial(_lost_and_verified, options))
+    return dict(zip(models, (r for r, _ in pairs))), dict(zip(models, (v for _, v in pairs)))
 
 
 def verify_all(results: dict, problem: Problem, jobs: int = 1, **options) -> dict:
@@ -115,6 +125,20 @@ def verify_all(results: dict, problem: Problem, jobs: int = 1, **options) -> dic
     many forked processes, as :func:`solve_models` solves (the same Verifications)."""
     tasks = [(r, problem) for r in results.values()]
     return dict(zip(results, side_by_side(partial(verify, **options), tasks, jobs)))
+
+
+def _model_tasks(problem: Problem, models, intervals: int | None, starts: int,
+                 refine: bool | None, sensitivities: bool) -> tuple[list, list]:
+    """(models, one :func:`_solve_model` task per model) of :func:`solve_models`, bad input
+    refused before any model is solved."""
+    refine = problem.transcription.refine if refine is None else refine
+    models = default_models(problem) if models is None else models
+    strategies.check_starts(starts)
+    for m in models:
+        registry.info(m)
+        nlp.check_resources(Structure.of(problem, m, intervals), problem.solver.max_wall_time)
+    return list(models), [(problem, m, starts, intervals, refine, sensitivities)
+                          for m in models]
 
 
 WORKER_DIED = "worker_died"
@@ -129,6 +153,19 @@ def _lost(task: tuple, why: str) -> Result:
                           f"{why}; solve it alone (--jobs 1) or with more memory",
                           getattr(problem.manoeuvre, "heading_change", float("nan")),
                           manoeuvre=problem.manoeuvre.type)
+
+
+def _lost_and_verified(options: dict, task: tuple, why: str) -> tuple:
+    """:func:`_lost`'s Result of a model whose process died, and its Verification
+    ('not_verified': no solution)."""
+    result = _lost(task, why)
+    return result, verify(result, task[0], **options)
+
+
+def _solve_and_verify(options: dict, *task) -> tuple:
+    """(Result, Verification) of one model of :func:`solve_and_verify`."""
+    result = _solve_model(*task)
+    return result, verify(result, task[0], **options)
 
 
 def places_mesh(problem: Problem) -> bool:

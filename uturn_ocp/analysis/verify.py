@@ -273,6 +273,12 @@ def verify(result: Result, problem: Problem, position_tol: float = POSITION_TOL,
                         grid_points=int(sim.t.size))
 
 
+_last_run: dict = {}
+"""The last re-integration of :func:`_run`, by what determines it: the mesh placement's last
+check (:func:`mesh_check`) and ``verify`` of the same solution in the same process
+(``workflows.solve_and_verify``) integrate once."""
+
+
 def _run(result: Result, problem: Problem, substeps: int):
     """(transcription, model, parameters by name, simulation, t_mesh, t_nodes) of ``result``
     re-integrated from its initial state under its controls, the nodes among the output
@@ -289,9 +295,15 @@ def _run(result: Result, problem: Problem, substeps: int):
     t_nodes = np.asarray(traj[variable], float)
     k_nodes, s_nodes = _locate(t_nodes, t_mesh)
     x0 = {name: traj[name][0] for name in model.x.names}
-    sim = simulate(model, p, t_mesh, {name: mesh[name] for name in model.u.names}, x0,
-                   substeps=substeps, extra=s_nodes[k_nodes >= 0], road=road_values(tr, P))
-    return tr, model, values, sim, t_mesh, t_nodes
+    controls = {name: np.asarray(mesh[name], float) for name in model.u.names}
+    key = (id(tr), substeps, P.tobytes(), t_mesh.tobytes(), t_nodes.tobytes(),
+           tuple(float(v) for v in x0.values()), tuple(u.tobytes() for u in controls.values()))
+    if _last_run.get("key") != key:
+        _last_run.clear()  # a failed integration below leaves nothing behind
+        sim = simulate(model, p, t_mesh, controls, x0, substeps=substeps,
+                       extra=s_nodes[k_nodes >= 0], road=road_values(tr, P))
+        _last_run.update(key=key, sim=sim, transcription=tr)  # tr kept: its id stays its
+    return tr, model, values, _last_run["sim"], t_mesh, t_nodes
 
 
 def _deviations(result: Result, problem: Problem, run) -> tuple[np.ndarray, float, float,
