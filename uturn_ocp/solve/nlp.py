@@ -129,6 +129,7 @@ def forget_builds() -> None:
     _transcription.cache_clear()
     _NOT_COMPILED.clear()
     _SHARED.clear()
+    _REFERENCES.clear()
 
 
 def available_memory() -> float:
@@ -271,8 +272,27 @@ def parameters(problem: Problem, tr: Transcription,
     and the guess the scales and the default start come from) and the NLP parameter vector
     on ``tr`` in those scales (``fractions``: the mesh, None for the default one)."""
     manoeuvre = tr.ocp.manoeuvre
-    steady, guess = manoeuvre.reference(problem, tr.model)
+    steady, guess = reference(problem, tr)
     return steady, guess, tr.parameters(problem, manoeuvre.scales(problem, guess), fractions)
+
+
+_REFERENCES: dict = {}
+"""The last few manoeuvre references, by the identity of the (frozen) problem and model they
+are of: a placement's holds and re-meshes solve the same problem again (a free-speed
+reference is a steady-circle solve and a speed profile, about 35 ms)."""
+MAX_REFERENCES = 8
+
+
+def reference(problem: Problem, tr: Transcription) -> tuple[SteadyState, object]:
+    """``tr.ocp.manoeuvre.reference(problem, tr.model)``, remembered (``_REFERENCES``)."""
+    key = (id(problem), id(tr.ocp.manoeuvre), id(tr.model))
+    if key not in _REFERENCES:
+        if len(_REFERENCES) >= MAX_REFERENCES:
+            _REFERENCES.pop(next(iter(_REFERENCES)))
+        # the objects are kept with their reference, so that their ids stay theirs
+        _REFERENCES[key] = (problem, tr.ocp.manoeuvre, tr.model,
+                            tr.ocp.manoeuvre.reference(problem, tr.model))
+    return _REFERENCES[key][-1]
 
 
 def default_start(problem: Problem, tr: Transcription) -> tuple[np.ndarray, np.ndarray]:

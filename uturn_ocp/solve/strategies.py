@@ -101,7 +101,7 @@ def _circle(problem: Problem, model: str, intervals: int | None, factor: float =
     ``rate`` times the rate limit and the heading ``heading`` [rad] beyond the target."""
     tr = nlp.transcription(problem, model, intervals)
     manoeuvre = tr.ocp.manoeuvre
-    _, guess = manoeuvre.reference(problem, tr.model)
+    _, guess = nlp.reference(problem, tr)
     return manoeuvre.start(problem, guess.scaled(factor),
                            steer_rate=problem.vehicle.max_steer_rate * rate,
                            heading_change=min(problem.manoeuvre.heading_change + heading,
@@ -133,7 +133,7 @@ def start_point(name: str, problem: Problem, model: str, intervals: int | None =
         return None
     if name == "exit":
         tr = nlp.transcription(problem, model, intervals)
-        _, guess = tr.ocp.manoeuvre.reference(problem, tr.model)
+        _, guess = nlp.reference(problem, tr)
         return tr.ocp.manoeuvre.exit_start(problem, guess)
     if name == "other_objective":
         other = "width" if problem.manoeuvre.objective == "time" else "time"

@@ -7,6 +7,7 @@ D[j] = l_j(1) (state at the interval end), B[j] = integral_0^1 l_j (quadrature w
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -44,16 +45,22 @@ def lagrange(nodes: np.ndarray, tau: np.ndarray, derivative: bool = False) -> np
     """
     tau = np.atleast_1d(np.asarray(tau, dtype=float))
     return np.column_stack([(np.polyder(l_j) if derivative else l_j)(tau)
-                            for l_j in basis(np.asarray(nodes, dtype=float))])
+                            for l_j in basis(nodes)])
 
 
-def basis(nodes: np.ndarray) -> list[np.poly1d]:
-    """The Lagrange polynomials l_j of ``nodes`` (l_j(nodes[r]) = 1 if j == r else 0)."""
+def basis(nodes: np.ndarray) -> tuple[np.poly1d, ...]:
+    """The Lagrange polynomials l_j of ``nodes`` (l_j(nodes[r]) = 1 if j == r else 0); built
+    once per set of nodes (every interval, sample and re-integration asks for the same few)."""
+    return _basis(tuple(float(x) for x in np.asarray(nodes, dtype=float)))
+
+
+@lru_cache(maxsize=64)
+def _basis(nodes: tuple[float, ...]) -> tuple[np.poly1d, ...]:
     out = []
-    for j in range(nodes.size):
-        basis = np.poly1d([1.0])
-        for r in range(nodes.size):
+    for j, node in enumerate(nodes):
+        l_j = np.poly1d([1.0])
+        for r, other in enumerate(nodes):
             if r != j:
-                basis *= np.poly1d([1.0, -nodes[r]]) / (nodes[j] - nodes[r])
-        out.append(basis)
-    return out
+                l_j *= np.poly1d([1.0, -other]) / (node - other)
+        out.append(l_j)
+    return tuple(out)
