@@ -210,8 +210,7 @@ def targets(paths: dict, repeats: int) -> None:
           f"{i2} iterations, T {T2:.6f} s", flush=True)
     for name in PROBLEMS[1:]:
         p = uo.load_problem(paths[name])
-        results = uo.solve_models(p)
-        checks = uo.verify_all(results, p)
+        results, checks = uo.solve_and_verify(p)
         print(f"{name}: default mesh --verify: " + ", ".join(
             f"{m} {c.status} (N = {results[m].intervals})" for m, c in checks.items()),
             flush=True)

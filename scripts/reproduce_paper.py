@@ -38,9 +38,7 @@ from uturn_ocp.models import G  # noqa: E402
 # --- 3. the optimal turns ---------------------------------------------------------------------
 
 def optimal(problem, intervals: int | None) -> tuple[dict, dict]:
-    results = uo.solve_models(problem, intervals=intervals)
-    checks = uo.verify_all(results, problem)
-    return results, checks
+    return uo.solve_and_verify(problem, intervals=intervals)
 
 
 # --- figures ----------------------------------------------------------------------------------
