@@ -375,3 +375,24 @@ def test_the_compiler_runs_under_a_memory_limit():
     limited = compiled._memory_limited(["sh", "-c", "ulimit -v"], 2 ** 31)
     out = subprocess.run(limited, capture_output=True, text=True, check=True).stdout
     assert int(out) == 2 ** 31 // 1024
+
+
+def test_a_remembered_reference_is_the_one_of_its_own_problem():
+    """``nlp.reference`` gives each problem the manoeuvre reference computed for that problem
+    (its steady circle and speed profile), so a sweep's designs never share one, and the
+    same problem asks for it once; the remembered ones are dropped oldest first."""
+    hairpin = uo.load_problem(bundled("nvf_hairpin"))
+    tr = nlp.transcription(hairpin, "four_wheel_free", 10)
+    first = nlp.reference(hairpin, tr)
+    assert nlp.reference(hairpin, tr) is first
+    for k in range(nlp.MAX_REFERENCES + 2):  # designs made and dropped, as a sweep does
+        heavier = uo.override(hairpin, {"vehicle.mass": hairpin.vehicle.mass + 10.0 * (k + 1)})
+        steady, guess = nlp.reference(heavier, nlp.transcription(heavier, "four_wheel_free", 10))
+        fresh_steady, fresh_guess = tr.ocp.manoeuvre.reference(heavier, tr.model)
+        assert steady.Fz == fresh_steady.Fz and steady.ay == fresh_steady.ay
+        assert steady.Fz != first[0].Fz  # its own design's loads, not the first one's
+        s = np.linspace(0.0, guess.road.length, 7)
+        assert guess.T == fresh_guess.T and np.array_equal(guess.V(s), fresh_guess.V(s))
+    assert len(nlp._REFERENCES) == nlp.MAX_REFERENCES
+    again = nlp.reference(hairpin, tr)
+    assert again is not first and again[0] == first[0]  # dropped, computed again

@@ -234,14 +234,14 @@ def _solve(args) -> int:
     if args.out is not None:
         prepare_directory(args.out)
     jobs = args.jobs or usable_cores()
-    solve = dict(starts=args.starts, refine=args.refine or None,
-                 sensitivities=args.sensitivities, jobs=jobs)
+    how = dict(starts=args.starts, refine=args.refine or None,
+               sensitivities=args.sensitivities, jobs=jobs)
     if args.verify:
         results, checks = workflows.solve_and_verify(
-            problem, _models(args, problem), **solve, position_tol=args.verify_tol,
+            problem, _models(args, problem), **how, position_tol=args.verify_tol,
             heading_tol=args.verify_heading_tol)
     else:
-        results, checks = workflows.solve_models(problem, _models(args, problem), **solve), {}
+        results, checks = workflows.solve_models(problem, _models(args, problem), **how), {}
     summary = report(problem.name, results, checks, overrides)
     if args.out is not None:
         write_solve(args.out, summary, results, args.plot)
