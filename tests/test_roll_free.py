@@ -268,6 +268,10 @@ def test_every_free_speed_manoeuvre_verifies_on_its_default_mesh(name):
     nvf_roll_hairpin added where the problem has none)."""
     problem = (uo.load_problem(ROLL_HAIRPIN) if name == "nvf_roll_hairpin"
                else with_suspension(name))
+    # physics, not the machine's speed: the segment's last re-solve (124 intervals, 191
+    # iterations) took 55 s of the default 60 s wall-time limit on a quick moment, and
+    # ended at the limit on a slow one (the placement then keeps the previous mesh)
+    problem = uo.override(problem, {"solver.max_wall_time": 600.0})
     r = uo.solve_models(problem, [ROLL])[ROLL]
     assert r.success, r.status
     check = uo.verify(r, problem)
