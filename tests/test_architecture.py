@@ -446,6 +446,7 @@ def test_every_bundled_type_is_in_the_schema_whatever_is_imported_first():
 
 # --- the transcription collocates any OCP, free or fixed horizon --------------------------------
 
+@pytest.mark.slow
 def test_fixed_horizon():
     """The U-turn's OCP on a fixed horizon T*, the free optimum's duration, minimising only
     the steer-rate regulariser: the free optimum is feasible for it, so the fixed-horizon

@@ -119,6 +119,7 @@ def test_solver_failure_is_a_status_not_an_exception():
     assert "iteration" in r.message
 
 
+@pytest.mark.slow
 def test_one_build_serves_every_parameter_set():
     heavy = uo.override(NVF, {"vehicle.mass": 450.0, "manoeuvre.speed": 11.0})
     assert nlp.built(NVF, "four_wheel") is nlp.built(heavy, "four_wheel")

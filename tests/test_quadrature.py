@@ -42,7 +42,7 @@ def _pair(problem, model, N):
 
 @pytest.mark.parametrize("name, model, states", [
     ("nvf", "four_wheel", ("x", "y")),
-    ("nvf_acceleration", "four_wheel_free", ("s", "t")),
+    pytest.param("nvf_acceleration", "four_wheel_free", ("s", "t"), marks=pytest.mark.slow),
 ], ids=["uturn", "acceleration"])
 def test_quadrature_states_give_the_collocated_optimum_and_trajectory(name, model, states):
     """The NLP without the quadrature states' collocation rows has the same optimum: the
@@ -60,6 +60,7 @@ def test_quadrature_states_give_the_collocated_optimum_and_trajectory(name, mode
     assert np.max(np.abs(a["X"] - b["X"]) / scale) < 1e-6
 
 
+@pytest.mark.slow
 def test_a_state_a_row_reads_stays_collocated():
     """The U-turn's width objective bounds y at every point (0 <= y <= W): y stays collocated,
     x alone is integrated by quadrature, and the widths agree."""
@@ -70,6 +71,7 @@ def test_a_state_a_row_reads_stays_collocated():
     assert quad.objective == pytest.approx(plain.objective, rel=1e-8)
 
 
+@pytest.mark.slow
 def test_sensitivities_reach_through_the_quadrature():
     """R_eff reads y at the collocation points, placeholders in w: its derivatives come
     through the quadrature, equal to those of the collocated NLP."""

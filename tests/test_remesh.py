@@ -202,6 +202,7 @@ def test_a_hold_keeps_the_limits_between_the_points_at_a_small_and_safe_cost():
     assert first.final_time < held.final_time < 1.001 * first.final_time
 
 
+@pytest.mark.slow
 def test_a_hold_is_solved_with_the_hold_option_set_and_only_lengthens_the_time():
     """The hold re-solves the same NLP from its own solution with IPOPT's 'hold' option set
     (the warm set with the adaptive barrier kept out of its monotone mode), and a tightened

@@ -78,8 +78,8 @@ def test_the_mapped_interval_nlp_is_the_loop_nlp(model, settings):
         assert np.isinf(tr.lbg).any()  # the path constraint y/scale_W - W <= 0 is there
 
 
-@pytest.mark.parametrize("name", ["nvf_hairpin",
-                                  pytest.param("nvf_skidpad", marks=pytest.mark.slow)])
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["nvf_hairpin", "nvf_skidpad"])
 def test_merged_subexpressions_change_the_operations_not_the_nlp(name):
     """The free-speed NLP with the interval's common subexpressions merged (``ca.cse``) has
     the rows, values, Jacobian and Lagrangian Hessian of the unmerged one (to rounding), with
@@ -377,10 +377,13 @@ def test_the_compiler_runs_under_a_memory_limit():
     assert int(out) == 2 ** 31 // 1024
 
 
-def test_a_remembered_reference_is_the_one_of_its_own_problem():
+def test_a_remembered_reference_is_the_one_of_its_own_problem(monkeypatch):
     """``nlp.reference`` gives each problem the manoeuvre reference computed for that problem
     (its steady circle and speed profile), so a sweep's designs never share one, and the
-    same problem asks for it once; the remembered ones are dropped oldest first."""
+    same problem asks for it once; the remembered ones are dropped oldest first (here at 2,
+    so that a few designs overflow it)."""
+    monkeypatch.setattr(nlp, "MAX_REFERENCES", 2)
+    monkeypatch.setattr(nlp, "_REFERENCES", {})
     hairpin = uo.load_problem(bundled("nvf_hairpin"))
     tr = nlp.transcription(hairpin, "four_wheel_free", 10)
     first = nlp.reference(hairpin, tr)
