@@ -80,6 +80,7 @@ def _layer(module: str) -> int:
     return LAYERS.index(module.split(".")[0])
 
 
+@pytest.mark.slow
 def test_imports_flow_one_way_through_the_layers():
     offences = []
     for name, path in _modules().items():
@@ -426,6 +427,7 @@ def test_every_model_above_a_plug_in_union_is_rebuilt_with_it():
     assert tuple(order) == schema.HOLDERS
 
 
+@pytest.mark.slow
 def test_every_bundled_type_is_in_the_schema_whatever_is_imported_first():
     """``uturn_ocp.config`` cannot import the layers that register the types, but importing
     any module of the package first runs ``uturn_ocp/__init__.py``, which imports them all:

@@ -120,6 +120,7 @@ def pair():
             nlp.solve(on("fatrop"), "bicycle", N_SMALL))
 
 
+@pytest.mark.slow
 def test_fatrop_solves_the_default_uturn_to_ipopts_optimum(pair):
     """The same optimum, primal and dual, in the transcription's own order: a fatrop
     solution is a normal Solution (trajectory, metrics, warm start)."""

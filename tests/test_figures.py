@@ -190,6 +190,7 @@ def test_the_sweep_figure_has_a_time_panel_and_marks_disagreements():
     legend_outside_the_axes(fig)
 
 
+@pytest.mark.slow
 def test_the_convergence_figure_is_readable_and_names_its_reference():
     levels = [Level(N, True, "ok", 2.0 + 1 / N, 7.0 + (-1) ** N / N, 10, 0.1 * N, 0.1, 1e-6)
               for N in (20, 40, 80)]

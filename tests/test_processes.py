@@ -110,6 +110,7 @@ with interrupts.terminate_as_interrupt():   # as the command line runs
 """
 
 
+@pytest.mark.slow
 def test_forked_workers_end_under_the_command_lines_sigterm_handler():
     """A forked worker inherits the command line's SIGTERM handler; the pool ends its workers
     with SIGTERM, so a worker must take SIGTERM's default action again, or the pool (and

@@ -321,6 +321,7 @@ def test_too_little_memory_for_gcc_falls_back(cache, monkeypatch):
     assert solution.success and not list(cache.glob("*.so"))
 
 
+@pytest.mark.slow
 @pytest.mark.filterwarnings("ignore:.*no C compiler")
 def test_a_broken_library_is_removed_and_the_solve_goes_on(cache, monkeypatch):
     monkeypatch.setattr(compiled, "COMPILER", "no-such-c-compiler-here")  # (part of the name)

@@ -170,6 +170,7 @@ def test_bad_input_is_one_line_and_changes_nothing(case, tmp_path, capsys, no_nl
     assert no_nlp == [], "rejected up front: no NLP built, nothing solved"
 
 
+@pytest.mark.slow
 def test_alias_bomb_is_refused_at_once_in_a_fresh_process(tmp_path):
     """At once: within 20 CPU-seconds (the interpreter and its imports take 1-3); walking the
     9^9 = 387 million leaves of the expanded document would take far longer, and the limit
@@ -180,6 +181,7 @@ def test_alias_bomb_is_refused_at_once_in_a_fresh_process(tmp_path):
     assert len(proc.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_output_file_option_cannot_touch_a_file_in_a_fresh_process(tmp_path):
     victim = _victim(tmp_path)
     problem = write(tmp_path, "p.yaml", nvf_text(solver={"ipopt": {"output_file": str(victim)}}))
@@ -354,12 +356,14 @@ def test_fuzz_overrides_never_raise_anything_else(changes):
     assert _outcome(lambda: uo.load_problem(NVF, changes)) in (0, 2)
 
 
+@pytest.mark.slow
 @settings(max_examples=150, deadline=None)
 @given(st.text(max_size=300))
 def test_fuzz_raw_yaml_text(text):
     assert _outcome(lambda: config.parse_yaml(text, "fuzz")) in (0, 2)
 
 
+@pytest.mark.slow
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(KEYS, st.text(max_size=40))
 def test_fuzz_set_values(key, text):
@@ -371,6 +375,7 @@ def test_fuzz_set_values(key, text):
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
+@pytest.mark.slow
 @given(VALUES)
 def test_fuzz_whole_documents(tmp_path_factory, document):
     path = tmp_path_factory.mktemp("fuzz") / "doc.yaml"

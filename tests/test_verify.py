@@ -153,6 +153,7 @@ def test_a_limit_excess_is_located_by_time_and_entry():
     assert out["steer"][2:] == (0.0, "")            # one entry: no part named
 
 
+@pytest.mark.slow
 def test_solve_and_verify_reintegrates_a_placed_solution_once(monkeypatch):
     """``solve_and_verify`` (what ``solve --verify`` runs) gives the Result of
     ``solve_models`` and the Verification of ``verify``, and re-integrates the final
@@ -176,6 +177,7 @@ def test_solve_and_verify_reintegrates_a_placed_solution_once(monkeypatch):
     assert alone.final_time == result.final_time and alone.iterations == result.iterations
 
 
+@pytest.mark.slow
 def test_a_model_whose_process_dies_under_solve_and_verify_is_a_status(monkeypatch):
     """A model's forked process killed without a word (SIGKILL, as the out-of-memory killer
     would) gives that model a failed Result (``worker_died``) and a 'not_verified'
