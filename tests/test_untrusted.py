@@ -373,9 +373,9 @@ def test_fuzz_set_values(key, text):
     assert _outcome(load) in (0, 2)
 
 
+@pytest.mark.slow
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
-@pytest.mark.slow
 @given(VALUES)
 def test_fuzz_whole_documents(tmp_path_factory, document):
     path = tmp_path_factory.mktemp("fuzz") / "doc.yaml"
