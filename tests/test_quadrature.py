@@ -1,6 +1,7 @@
 """The states integrated by quadrature (``transcription.quadrature``): the integration matrix
 against closed forms, the same optimum and trajectory as with every state collocated, a state
-that a row reads kept collocated, the sensitivities through the quadrature, and the refusals."""
+that a row reads kept collocated, the sensitivities through the quadrature, the manoeuvres'
+defaults, and the refusals."""
 from __future__ import annotations
 
 import numpy as np
@@ -17,6 +18,7 @@ from uturn_ocp.transcription.interval import integration_matrix
 from helpers import bundled
 
 QUADRATURE = {"transcription.quadrature": True}
+COLLOCATED = {"transcription.quadrature": False}
 
 
 @pytest.mark.parametrize("scheme", ["radau", "legendre"])
@@ -33,7 +35,7 @@ def test_the_integration_matrix_integrates_polynomials_exactly(scheme, degree):
 def _pair(problem, model, N):
     """The same problem solved with every state collocated, and with quadrature states from
     that solution (the U-turn has several local optima: the same one is compared)."""
-    plain = nlp.solve(problem, model, N)
+    plain = nlp.solve(uo.override(problem, COLLOCATED), model, N)
     quad = nlp.solve(uo.override(problem, QUADRATURE), model, N,
                      start=plain.polynomial().start(), kind="guided")
     assert plain.success and quad.success
@@ -83,6 +85,19 @@ def test_sensitivities_reach_through_the_quadrature():
         for output in ("final_time", "effective_radius"):
             assert db[output] == pytest.approx(da[output], rel=1e-6)
         assert da["effective_radius"] != 0
+
+
+@pytest.mark.parametrize("name, backend, quadrature", [
+    ("nvf_hairpin", "ipopt", True), ("nvf_skidpad", "ipopt", True), ("nvf", "ipopt", False),
+    ("nvf_hairpin", "fatrop", False)])
+def test_null_takes_the_manoeuvres_default(name, backend, quadrature):
+    """``transcription.quadrature`` null: s and t by quadrature at free speed, every state
+    collocated for the U-turn and on fatrop's stage-ordered NLP; an explicit value wins."""
+    problem = uo.override(uo.load_problem(bundled(name)), {"solver.backend": backend})
+    assert problem.transcription.quadrature is None
+    model = "four_wheel_free" if name != "nvf" else "four_wheel"
+    assert Structure.of(problem, model).method.quadrature is quadrature
+    assert Structure.of(uo.override(problem, COLLOCATED), model).method.quadrature is False
 
 
 def test_fatrop_refuses_quadrature_in_one_line():

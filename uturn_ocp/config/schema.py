@@ -305,9 +305,9 @@ class Transcription(_Frozen):
         "no chattering controls, which cost iterations on fine meshes; null means the "
         "manoeuvre's own: 1e-5 at free speed (docs/hairpin.md §5.1), 0 for the U-turn",
     )
-    quadrature: bool = Field(default=False, description="integrate the states no row reads "
-        "(free speed: s and t; U-turn: x and y) by the collocation quadrature: a smaller NLP, "
-        "the same problem, faster on fine meshes (docs/hairpin.md §5.1) [-]")
+    quadrature: Optional[bool] = Field(default=None, description="integrate the states no row "
+        "reads (free speed: s, t; U-turn: x, y) by the collocation quadrature, a smaller NLP of "
+        "the same problem [-]; null: on at free speed, off for the U-turn and with fatrop")
 
 
 class Solver(_Frozen):

@@ -86,12 +86,13 @@ class FreeSpeed:
     speed: ClassVar[str] = "free"
     name: ClassVar[str] = "free"
     branches: ClassVar[bool] = False
-    """No known branches of optima (one default start): a re-mesh starts warm from the moved
-    solution alone (solve.refinement)."""
+    """No known branches of optima: a re-mesh starts warm from the moved solution alone."""
     place_mesh: ClassVar[bool] = True
     """The default mesh is placed on the path limits after the first solve
     (``transcription.place`` null: solve.refinement.place), so it keeps them between the
     collocation points as ``--verify`` checks."""
+    quadrature_states: ClassVar[bool] = True
+    """s and t by quadrature (``transcription.quadrature`` null; docs/hairpin.md §5.1)."""
 
     # --- pieces of the Ocp ------------------------------------------------------------------
     def free_ocp(self, model: VehicleModel, **specific) -> Ocp:
@@ -118,8 +119,7 @@ class FreeSpeed:
 
     @staticmethod
     def n_max(problem: Problem) -> float:
-        """Largest |n| of the CG with the car's footprint (half the larger track plus the
-        margin) on the road [m]."""
+        """Largest |n| of the CG with the footprint (half the larger track, margin) [m]."""
         road, v = problem.road, problem.vehicle
         return road.width / 2 - max(v.track_front, v.track_rear) / 2 - road.margin
 

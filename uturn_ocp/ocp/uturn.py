@@ -124,6 +124,10 @@ class UTurn:
     docs/validation.md §4): a re-mesh solves the default starts again (solve.refinement)."""
     place_mesh: ClassVar[bool] = False
     """The default mesh is kept as it is (``transcription.place`` null)."""
+    quadrature_states: ClassVar[bool] = False
+    """Every state collocated (``transcription.quadrature`` null): x and y by quadrature
+    take the single-start N = 40 solve to the other branch, for no gain at the default
+    mesh (docs/hairpin.md §5.1)."""
 
     @staticmethod
     def check(problem: Problem) -> None:

@@ -24,6 +24,21 @@ BUILD_TIME_PER_POINT = 0.0002
 """Build time per collocation point, on the low side of what was measured [s]."""
 
 
+def quadrature(problem: Problem, structure) -> bool:
+    """Whether the states no row reads are integrated by quadrature: ``transcription.quadrature``,
+    or where it is null the manoeuvre's ``quadrature_states`` (on at free speed), but never
+    with fatrop, whose stage-ordered NLP collocates every state (a ProblemError if asked)."""
+    setting = problem.transcription.quadrature
+    fatrop = problem.solver.backend == "fatrop"
+    if setting and fatrop:
+        raise ProblemError("transcription.quadrature", True,
+                           "must be false or null with solver.backend fatrop (its "
+                           "stage-ordered NLP collocates every state)")
+    if setting is None:
+        return structure.quadrature_states and not fatrop
+    return setting
+
+
 @dataclass(frozen=True)
 class Structure:
     """Everything that changes the shape of the NLP (so needs a new build)."""
@@ -42,13 +57,9 @@ class Structure:
         structure = manoeuvre(problem)
         registry.check_speed(model, structure.speed, structure.name)
         registry.check_requires(model, problem)
-        if t.quadrature and problem.solver.backend == "fatrop":
-            raise ProblemError("transcription.quadrature", True,
-                               "must be false with solver.backend fatrop (its stage-ordered "
-                               "NLP collocates every state)")
         return cls(model, TyreModel.of(problem.tyre), structure,
                    DirectCollocation(t.scheme, t.degree, intervals or t.intervals,
-                                     t.quadrature),
+                                     quadrature(problem, structure)),
                    t.jump_weight)
 
     def ocp(self) -> Ocp:
