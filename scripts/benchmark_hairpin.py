@@ -21,10 +21,11 @@ runs it, the certified answer per model (the default solve, its limits held on t
 mesh, and the placements that split the mesh 1, 2 or up to 16 times before they hold, each
 verified, against the limit extrapolated from N = 80/160/320), the cost of N = 160 against
 N = 40 (medians of the repeats, also without the control-jump term,
-``transcription.jump_weight: 0``, and with the opt-in ``transcription.quadrature``), the
-N = 320 solve (also without the control jumps, with the quadrature, and with the opt-in
+``transcription.jump_weight: 0``, and with every state collocated, ``transcription.quadrature:
+false``, the default before s and t were integrated by quadrature), the
+N = 320 solve (also without the control jumps, collocated, and with the opt-in
 ``solver.ipopt.residual_ratio_max: 1e-6``), ``--verify`` of every bundled free-speed problem
-at its default, and the U-turn at N = 40 and 160 (also with the quadrature). Solve times
+at its default, and the U-turn at N = 40 and 160 (also with the opt-in quadrature). Solve times
 there are CPU seconds (OMP_NUM_THREADS=1: one thread), which a loaded machine disturbs less
 than the wall clock.
 
@@ -95,15 +96,18 @@ def compiled_cache(problem, repeats: int) -> None:
 
 
 OLD_ENGINE = {"solver.ipopt": {"mumps_pivot_order": 7, "mumps_mem_percent": 1000},
-              "transcription.place": False, "transcription.jump_weight": 0.0}
+              "transcription.place": False, "transcription.jump_weight": 0.0,
+              "transcription.quadrature": False}
 """The engine before issue 20, as problem settings: MUMPS' automatic ordering and IPOPT's
-1000 % workspace, no mesh placement and no control-jump term (the baseline timed beside the
-current engine)."""
+1000 % workspace, no mesh placement, no control-jump term, every state collocated (the
+baseline timed beside the current engine)."""
 NO_JUMPS = {"transcription.jump_weight": 0.0}
 """Today's engine without the control-jump term (docs/hairpin.md §5.1)."""
+COLLOCATED = {"transcription.quadrature": False}
+"""Today's free-speed engine with every state collocated (s and t too: the default before
+they were integrated by quadrature, docs/hairpin.md §5.1)."""
 QUADRATURE = {"transcription.quadrature": True}
-"""Today's engine with the states nothing reads integrated by quadrature (opt-in,
-docs/hairpin.md §5.1)."""
+"""The U-turn with x and y integrated by quadrature (opt-in there)."""
 
 
 def _cli(args: list[str]) -> tuple[float, int, str]:
@@ -151,7 +155,7 @@ def targets(paths: dict, repeats: int) -> None:
               f"({'passes' if code == 0 else 'fails'}; target: passes, <= 3 s)", flush=True)
     problem = uo.load_problem(hairpin)
     old, lone_problem = uo.override(problem, OLD_ENGINE), uo.override(problem, NO_JUMPS)
-    quad_problem = uo.override(problem, QUADRATURE)
+    coll_problem = uo.override(problem, COLLOCATED)
     for model in FREE_PAIR:  # certified: verify passes, T within 0.1 % of the converged limit
         fixed = uo.override(problem, {"transcription.place": False})
         levels = {N: _timed_solve(fixed, model, N)[2] for N in (80, 160, 320)}
@@ -176,13 +180,13 @@ def targets(paths: dict, repeats: int) -> None:
                   f"{check.status}); T {r.final_time:.6f} s: {100 * gap:+.3f} % (certified: "
                   "passes, within 0.1 %, <= 10 s)", flush=True)
     for model in ("four_wheel_free", "bicycle_free"):
-        labels = ("now", "no jumps", "old", "quadrature")
+        labels = ("now", "no jumps", "old", "collocated")
         rows = {label: {40: [], 160: []} for label in labels}
         for _ in range(repeats):  # interleaved: the same load on each
-            for label, p in zip(labels, (problem, lone_problem, old, quad_problem)):
+            for label, p in zip(labels, (problem, lone_problem, old, coll_problem)):
                 for N in (40, 160):
                     rows[label][N].append(_timed_solve(p, model, N))
-        (now, lone, base, quad) = ({N: (statistics.median(r[0] for r in runs), runs[0][1])
+        (now, lone, base, coll) = ({N: (statistics.median(r[0] for r in runs), runs[0][1])
                                     for N, runs in rows[label].items()} for label in labels)
         print(f"hairpin {model}, cold, N = 160 against N = 40 (CPU, medians of {repeats}): "
               f"{now[160][0]:.2f} / {now[40][0]:.2f} s = {now[160][0] / now[40][0]:.2f}x, "
@@ -192,8 +196,8 @@ def targets(paths: dict, repeats: int) -> None:
               f"old: {base[160][0]:.2f} / {base[40][0]:.2f} s = "
               f"{base[160][0] / base[40][0]:.2f}x, {base[160][1]} / {base[40][1]} iterations; "
               f"N = 160 now {now[160][0] / base[160][0]:.2f}x the old time; with "
-              f"transcription.quadrature: {quad[160][0]:.2f} / {quad[40][0]:.2f} s = "
-              f"{quad[160][0] / quad[40][0]:.2f}x, {quad[160][1]} / {quad[40][1]} iterations; "
+              f"every state collocated: {coll[160][0]:.2f} / {coll[40][0]:.2f} s = "
+              f"{coll[160][0] / coll[40][0]:.2f}x, {coll[160][1]} / {coll[40][1]} iterations; "
               "target <= 4.5x, <= 1.3x)", flush=True)
     seconds, iterations, T = _timed_solve(problem, "four_wheel_free", 320)
     print(f"hairpin four_wheel_free N = 320: {seconds:.1f} s CPU, {iterations} iterations, "
@@ -201,8 +205,8 @@ def targets(paths: dict, repeats: int) -> None:
     s0, i0, T0 = _timed_solve(lone_problem, "four_wheel_free", 320)
     print(f"  without the control jumps: {s0:.1f} s CPU ({seconds / s0:.2f}x), {i0} iterations, "
           f"T {T0:.6f} s", flush=True)
-    s1, i1, T1 = _timed_solve(quad_problem, "four_wheel_free", 320)
-    print(f"  with transcription.quadrature: {s1:.1f} s CPU ({s1 / seconds:.2f}x), {i1} "
+    s1, i1, T1 = _timed_solve(coll_problem, "four_wheel_free", 320)
+    print(f"  with every state collocated: {s1:.1f} s CPU ({s1 / seconds:.2f}x), {i1} "
           f"iterations, T {T1:.6f} s", flush=True)
     loose = uo.override(problem, {"solver.ipopt": LOOSE_REFINEMENT})
     s2, i2, T2 = _timed_solve(loose, "four_wheel_free", 320)

@@ -125,9 +125,9 @@ class UTurn:
     place_mesh: ClassVar[bool] = False
     """The default mesh is kept as it is (``transcription.place`` null)."""
     quadrature_states: ClassVar[bool] = False
-    """Every state collocated (``transcription.quadrature`` null): x and y by quadrature
-    take the single-start N = 40 solve to the other branch, for no gain at the default
-    mesh (docs/hairpin.md §5.1)."""
+    """Every state collocated (``transcription.quadrature`` null): with x and y by quadrature
+    the single-start N = 40 solve reaches the other branch, for a small gain (docs/hairpin.md
+    §5.1)."""
 
     @staticmethod
     def check(problem: Problem) -> None:

@@ -24,10 +24,11 @@ BUILD_TIME_PER_POINT = 0.0002
 """Build time per collocation point, on the low side of what was measured [s]."""
 
 
-def quadrature(problem: Problem, structure) -> bool:
+def quadrature(problem: Problem, plugin) -> bool:
     """Whether the states no row reads are integrated by quadrature: ``transcription.quadrature``,
-    or where it is null the manoeuvre's ``quadrature_states`` (on at free speed), but never
-    with fatrop, whose stage-ordered NLP collocates every state (a ProblemError if asked)."""
+    or where it is null the problem's manoeuvre ``plugin``'s ``quadrature_states`` (on at free
+    speed), but never with fatrop, whose stage-ordered NLP collocates every state (a
+    ProblemError if asked)."""
     setting = problem.transcription.quadrature
     fatrop = problem.solver.backend == "fatrop"
     if setting and fatrop:
@@ -35,7 +36,7 @@ def quadrature(problem: Problem, structure) -> bool:
                            "must be false or null with solver.backend fatrop (its "
                            "stage-ordered NLP collocates every state)")
     if setting is None:
-        return structure.quadrature_states and not fatrop
+        return plugin.quadrature_states and not fatrop
     return setting
 
 
