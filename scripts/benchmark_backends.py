@@ -4,8 +4,8 @@ Run:  OMP_NUM_THREADS=1 python scripts/benchmark_backends.py [-N 40 -N 160] [--r
                                                              [--backend fatrop]
 
 For the default U-turn (problems/nvf.yaml: bicycle, four_wheel) and the free-speed hairpin
-(problems/nvf_hairpin.yaml with transcription.place false, the single solve: bicycle_free,
-four_wheel_free), at each N: per backend the status, the iterations, the CPU time of the solve
+(problems/nvf_hairpin.yaml with transcription.place false, the single solve, and every state
+collocated, the NLP fatrop solves: bicycle_free, four_wheel_free), at each N: per backend the status, the iterations, the CPU time of the solve
 (process time, the build outside it; median over the repeats, the backends interleaved), the
 build, and T with its relative difference to IPOPT's. docs/performance.md quotes it.
 """
@@ -25,7 +25,8 @@ from uturn_ocp.solve.backends import BACKENDS  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = [("problems/nvf.yaml", {}, ("bicycle", "four_wheel")),
-         ("problems/nvf_hairpin.yaml", {"transcription.place": False},
+         ("problems/nvf_hairpin.yaml",
+          {"transcription.place": False, "transcription.quadrature": False},
           ("bicycle_free", "four_wheel_free"))]
 
 
