@@ -5,9 +5,10 @@ Run:  OMP_NUM_THREADS=1 python scripts/benchmark_backends.py [-N 40 -N 160] [--r
 
 For the default U-turn (problems/nvf.yaml: bicycle, four_wheel) and the free-speed hairpin
 (problems/nvf_hairpin.yaml with transcription.place false, the single solve, and every state
-collocated, the NLP fatrop solves: bicycle_free, four_wheel_free), at each N: per backend the status, the iterations, the CPU time of the solve
-(process time, the build outside it; median over the repeats, the backends interleaved), the
-build, and T with its relative difference to IPOPT's. docs/performance.md quotes it.
+collocated, the NLP fatrop solves: bicycle_free, four_wheel_free), at each N: per backend the
+status, the iterations, the CPU time of the solve (process time, the build outside it; median
+over the repeats, the backends interleaved), the build, and T with its relative difference to
+IPOPT's. docs/performance.md quotes it.
 """
 from __future__ import annotations
 
